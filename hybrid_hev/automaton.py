@@ -21,7 +21,7 @@ import numpy as np
 
 from .layout import CLUTCH_NAMES, CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_MODE, SIGNAL_NAMES, SIGNAL_UNITS
 
-__all__ = ["Condition", "Edge", "Mode", "Rule", "Automaton", "COMPONENTS"]
+__all__ = ["Condition", "Edge", "Mode", "Rule", "Automaton", "COMPONENTS", "dominated_edges"]
 
 COMPONENTS = ("powertrain", "gearbox", "em_sync")
 
@@ -31,12 +31,17 @@ Threshold = Callable[[object, np.ndarray, np.ndarray], float]
 @dataclass(frozen=True)
 class Condition:
     """``signal op threshold``; ``op`` is "<" or ">". The zero-crossing function is
-    ``sign * (signal - threshold)`` with sign +1 for ">" and -1 for "<"."""
+    ``sign * (signal - threshold)`` with sign +1 for ">" and -1 for "<".
+
+    ``implies`` lists conditions that hold whenever this one does, for every valid parameter set (the
+    parameter validation guarantees the threshold order); :func:`dominated_edges` uses them.
+    """
 
     signal: int
     op: str
     threshold: Threshold
     text: str
+    implies: tuple["Condition", ...] = ()
 
     @property
     def sign(self) -> float:
@@ -81,6 +86,7 @@ class Rule:
     label: str
     strategies: tuple[str, ...] = ("hybrid", "ice", "electric")
     reset: Callable | None = None
+    clutch_substates: tuple[int, ...] | None = None  # of a clutch-on source mode; None: every substate
 
 
 @dataclass(frozen=True)
@@ -112,6 +118,34 @@ class Edge:
         return " and ".join(parts) if parts else "immediately"
 
 
+def _implied(conditions: tuple[Condition, ...]) -> set[Condition]:
+    closure, todo = set(), list(conditions)
+    while todo:
+        c = todo.pop()
+        if c not in closure:
+            closure.add(c)
+            todo.extend(c.implies)
+    return closure
+
+
+def dominated_edges(edges: list[Edge]) -> list[tuple[Edge, Edge]]:
+    """Edges that can never fire, each with the edge that always fires first: ``(dead, first)``.
+
+    ``first`` leaves the same location with a higher priority (smaller number), has no discrete
+    precondition or the same one, and its guard needs only conditions that ``dead``'s guard implies;
+    so whenever ``dead``'s guard holds, ``first``'s holds too and wins the tie or has fired before.
+    """
+    out = []
+    for e in edges:
+        implied = _implied(e.conditions)
+        for f in edges:
+            if (f is not e and f.component == e.component and f.source == e.source and f.priority < e.priority
+                    and (f.when is None or f.when is e.when) and set(f.conditions) <= implied):
+                out.append((e, f))
+                break
+    return out
+
+
 def powertrain_location(mode_name: str, clutch: int) -> str:
     return f"{mode_name}/{CLUTCH_NAMES[clutch]}"
 
@@ -127,8 +161,10 @@ def em_sync_location(engaged: int) -> str:
 class Automaton:
     """The assembled automaton of one strategy: modes, edges by component, and the graph."""
 
-    def __init__(self, strategy: str, modes: dict[str, Mode], edges: list[Edge], initial: dict[str, str]):
+    def __init__(self, strategy: str, modes: dict[str, Mode], edges: list[Edge], initial: dict[str, str],
+                 dominated: tuple[tuple[Edge, Edge], ...] = ()):
         self.strategy = strategy
+        self.dominated = dominated  # (dead edge, edge that always fires first), left out of ``edges``
         self.modes = modes
         self.modes_by_number = {m.number: m for m in modes.values()}
         self.initial = initial
@@ -196,5 +232,11 @@ def rule_table_markdown(automaton: Automaton, params=None) -> str:
             reset = e.reset.__name__ if e.reset is not None else ""
             cells = (e.source, e.target, str(e.priority), e.label, e.guard_text(params), reset)
             lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+        lines.append("")
+    if automaton.dominated:
+        lines.append("Left out because a higher-priority edge always fires first (`hybrid_hev.automaton.dominated_edges`):")
+        lines.append("")
+        for dead, first in automaton.dominated:
+            lines.append(f"- `{dead.source}` [{dead.label}], by [{first.label}] ({first.priority} < {dead.priority})")
         lines.append("")
     return "\n".join(lines)

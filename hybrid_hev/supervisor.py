@@ -19,7 +19,7 @@ from functools import lru_cache
 
 from . import resets
 from .modes import load_modes
-from .automaton import Automaton, Condition, Edge, Mode, powertrain_location, gearbox_location
+from .automaton import Automaton, Condition, Edge, Mode, dominated_edges, gearbox_location, powertrain_location
 from .conditions import can_couple, must_decouple, no_traction, traction
 from .layout import (CLUTCH_LOCKED, CLUTCH_OPEN, CLUTCH_SLIPPING, D_GEAR, D_HELD, D_MODE,
                      D_SHIFT_TARGET, MODE_STANDSTILL, MODE_STANDSTILL_CHARGING, Q_PENDING_SINCE, Q_SHIFT_END, Q_SLIP_SIGN,
@@ -38,7 +38,8 @@ SLIP_DEADBAND_RAD_S = 0.01  # above the speed resolution of the integrator at de
 matched = Condition(S_ABS_SLIP, "<", lambda p, q, d: p.clutch_actuation_lock_slip_rad_s, "lock_slip")
 unmatched = Condition(S_ABS_SLIP, ">", lambda p, q, d: p.clutch_actuation_lock_slip_rad_s, "lock_slip")
 below_couple_speed = Condition(S_W_IN, "<", can_couple.threshold, "couple_speed")
-below_idle = Condition(S_W_IN, "<", lambda p, q, d: p.engine_idle_speed_rad_s, "idle_speed")
+# validated: decouple_speed >= idle_speed, so an input shaft below idle is below the decouple speed too
+below_idle = Condition(S_W_IN, "<", lambda p, q, d: p.engine_idle_speed_rad_s, "idle_speed", (must_decouple,))
 lock_speed_if_in_gear = Condition(
     S_W_IN, ">", lambda p, q, d: p.supervisor_decouple_speed_rad_s if d[D_GEAR] > 0 else -math.inf,
     "decouple_speed (in gear)")
@@ -73,14 +74,25 @@ def _settled_in_gear(d) -> bool:
     return d[D_SHIFT_TARGET] == 0 and d[D_GEAR] > 0
 
 
-_NEEDS_GEAR = (_shifting, _in_gear, _settled_in_gear)
-
-
 def _clutch_edges(mode: Mode) -> list[Edge]:
+    """The clutch substate edges of a clutch-on mode.
+
+    A standstill mode holds the car in neutral, so its input shaft is at rest while the clutch is open:
+    the engine (at idle or above) cannot match its speed, only slip it up, and no edge needs a gear.
+    """
     loc = lambda c: powertrain_location(mode.name, c)  # noqa: E731
     o, s, k = loc(CLUTCH_OPEN), loc(CLUTCH_SLIPPING), loc(CLUTCH_LOCKED)
     e = lambda *a, **kw: Edge("powertrain", *a, **kw)  # noqa: E731
-    return [
+    edges = [
+        e(o, s, "engage by slipping (sync timeout)", 102, (sync_timed_out, unmatched, fast_enough_if_in_gear),
+          resets.begin_slip, _settled, "no shift in progress"),
+        e(s, k, "lock-up", 101, (slip_reversed, lock_holds, lock_speed_if_in_gear), resets.lock_clutch),
+        e(s, s, "slip reversal (torque above T_fmax)", 102, (slip_reversed, lock_exceeded), resets.reverse_slip),
+        e(k, s, "break-away", 101, (lock_exceeded,), resets.break_away),
+    ]
+    if mode.number in _STANDSTILL_MODES:
+        return edges
+    return edges + [
         e(o, k, "lock-up at matched speeds", 100, (matched, fast_enough_if_in_gear), resets.lock_clutch,
           _settled, "no shift in progress"),
         e(o, k, "lock-up as speeds cross", 100, (slip_reversed, fast_enough_if_in_gear), resets.lock_clutch,
@@ -88,17 +100,12 @@ def _clutch_edges(mode: Mode) -> list[Edge]:
         e(o, o, "arm speed matching", 105, (leaves_lock_band,), resets.arm_speed_matching),
         e(o, s, "engage by slipping (launch)", 101, (traction, below_couple_speed),
           resets.begin_slip, _settled_in_gear, "in gear"),
-        e(o, s, "engage by slipping (sync timeout)", 102, (sync_timed_out, unmatched, fast_enough_if_in_gear),
-          resets.begin_slip, _settled, "no shift in progress"),
         e(s, o, "release for shift", 100, (), None, _shifting, "shift in progress"),
-        e(s, k, "lock-up", 101, (slip_reversed, lock_holds, lock_speed_if_in_gear), resets.lock_clutch),
-        e(s, s, "slip reversal (torque above T_fmax)", 102, (slip_reversed, lock_exceeded), resets.reverse_slip),
         e(s, s, "slip reversal (engine held above idle)", 104, (slip_reversed, must_decouple),
           resets.reverse_slip, _in_gear, "in gear"),
         e(s, o, "release (anti-stall)", 103, (no_traction, must_decouple), resets.await_engagement,
           _in_gear, "in gear"),
         e(k, o, "release for shift", 100, (), resets.await_engagement, _shifting, "shift in progress"),
-        e(k, s, "break-away", 101, (lock_exceeded,), resets.break_away),
         e(k, s, "slip to keep the engine above idle", 102, (traction, below_idle), resets.begin_slip,
           _in_gear, "in gear"),
         e(k, o, "release (anti-stall)", 103, (no_traction, must_decouple), resets.await_engagement,
@@ -163,7 +170,7 @@ def _mode_edges(strategy: str, modes: dict[str, Mode], rules: dict[str, tuple]) 
             if strategy not in rule.strategies or rule.target not in modes:
                 continue
             target = modes[rule.target]
-            for c in mode.clutch_substates:
+            for c in rule.clutch_substates or mode.clutch_substates:
                 c_to = c if (mode.clutch_on and target.clutch_on) else CLUTCH_OPEN
                 edges.append(Edge("powertrain", powertrain_location(name, c), powertrain_location(target.name, c_to),
                                   rule.label, rule.priority, rule.conditions, _mode_entry(strategy, mode, target)))
@@ -182,13 +189,13 @@ def build_automaton(strategy: str) -> Automaton:
     edges = _mode_edges(strategy, modes, rules)
     for mode in modes.values():
         if mode.clutch_on:
-            clutch = _clutch_edges(mode)
-            if mode.number in _STANDSTILL_MODES:  # held in neutral: no gear, no shift
-                clutch = [e for e in clutch if e.when not in _NEEDS_GEAR]
-            edges += clutch
+            edges += _clutch_edges(mode)
     edges += _gearbox_edges()
+    dominated = tuple(dominated_edges(edges))  # never fire: a higher-priority edge always fires first
+    dead = {id(e) for e, _ in dominated}
+    edges = [e for e in edges if id(e) not in dead]
     initial = {"powertrain": powertrain_location("standstill", CLUTCH_OPEN), "gearbox": "neutral"}
     if any(m.em for m in modes.values()):  # a car whose modes never use the EM has no synchronizer 1
         edges += _em_sync_edges({m.number: m for m in modes.values()})
         initial["em_sync"] = "open"
-    return Automaton(strategy, modes, edges, initial)
+    return Automaton(strategy, modes, edges, initial, dominated)
