@@ -107,14 +107,20 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
         i_min *= max(0.0, (1.0 - soc) / (1.0 - p.battery_regen_soc_limit))
 
     u_oc = open_circuit_voltage(soc, p.battery_max_voltage_v, p.battery_ocv_soc, p.battery_ocv_factor)
+    # a locked clutch carries at most T_fmax: where an EM can take the rest, the engine's share stays
+    # below split_limit * T_fmax, so that the split never asks the clutch for more than it holds
+    t_ice_cap = p.clutch_actuation_split_limit * p.clutch_max_torque_nm
     if mode == MODE_HYBRID:  # ECMS (2.18-2.20) at the input-shaft speed the engine runs at once coupled
         t_fr_in = friction_torque(w_in, p.engine_displacement_m3, p.engine_friction_mep_pa)
         t_wot_in = full_load_torque(w_in, p.engine_full_load_speed_rad_s, p.engine_full_load_torque_nm)
-        t_ice_req, t_em_req = ecms_split(t_req, w_in, p.supervisor_ecms_lambda, -t_fr_in, t_wot_in, k_t * i_min,
-                                         k_t * i_max, t_fr_in, p.engine_indicated_efficiency,
+        t_ice_req, t_em_req = ecms_split(t_req, w_in, p.supervisor_ecms_lambda, -t_fr_in, min(t_wot_in, t_ice_cap),
+                                         k_t * i_min, k_t * i_max, t_fr_in, p.engine_indicated_efficiency,
                                          p.machine_resistance_ohm, k_t, u_oc, p.battery_internal_resistance_ohm)
     else:
         t_ice_req, t_em_req = split_torque(mode, t_req, k_t * i_max, p.supervisor_charging_torque_nm)
+        if (mode == MODE_CHARGING or mode == MODE_STANDSTILL_CHARGING) and t_ice_req > t_ice_cap:
+            t_em_req += t_ice_req - t_ice_cap
+            t_ice_req = t_ice_cap
     if mode == MODE_STANDSTILL_CHARGING and not locked:
         t_em_req = 0.0
 

@@ -66,6 +66,7 @@ class ClutchActuation:
     kiss_torque_nm: float = _positive()
     sync_timeout_s: float = _nonnegative()
     engine_reserve: float = _positive(max=1.0)
+    split_limit: float = _positive(max=1.0)
 
 
 @dataclass(frozen=True)

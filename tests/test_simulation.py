@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import hybrid_hev as hh
-from hybrid_hev.layout import MODE_STANDSTILL
+from hybrid_hev.layout import CLUTCH_LOCKED, MODE_CHARGING, MODE_HYBRID, MODE_STANDSTILL
 
 CYCLES = ("eudc", "ftp75")
 DRIVING = [(c, s) for c in CYCLES for s in ("hybrid", "ice")]
@@ -361,6 +361,30 @@ def test_undamped_stick_slip_is_not_zeno(undamped):
     times = np.array([e.t for e in _breakaways(sim.log)])
     assert times.size >= 2
     assert np.diff(times).min() > 1e-3
+
+
+@pytest.fixture(scope="module")
+def weak_clutch_charging():
+    """Charging uphill at 70 km/h with a 50 N m clutch: demand plus charging torque exceed T_fmax."""
+    t = np.arange(0.0, 40.5, 0.5)
+    v = np.interp(t, [0, 2, 25, 40], [0, 0, 70, 70]) / 3.6
+    cycle = hh.DriveCycle("weak", t, v, np.full_like(t, 0.05), "test", ("t_s", "v_mps", "grade_rad"))
+    vehicle = hh.load_vehicle().replace(**{"clutch.hybrid.max_torque_nm": 50.0, "battery.initial_soc": 0.25})
+    return vehicle, hh.Simulation(cycle, vehicle, "hybrid", hh.SimulationOptions()).run()
+
+
+def test_locked_split_keeps_the_engine_share_within_the_clutch(weak_clutch_charging):
+    """With an EM to take the rest, the split never asks a locked clutch for more than split_limit T_fmax
+    (before, such a clutch locked and broke away within milliseconds until ChatteringError)."""
+    vehicle, sim = weak_clutch_charging
+    tr = hh.Result.from_simulation(sim).trace
+    engine_modes = np.isin(tr["mode"], (MODE_CHARGING, MODE_HYBRID))
+    locked = engine_modes & (tr["clutch"] == CLUTCH_LOCKED) & tr.uniform
+    assert locked.sum() > 100
+    cap = vehicle.clutch.actuation.split_limit * 50.0
+    assert tr["t_ice_nm"][locked].max() <= cap + 1.0  # engine torque lags its request by the speed control only
+    assert np.abs(tr["t_clutch_nm"][locked]).max() <= 50.0
+    assert len(_breakaways(sim.log)) < 20
 
 
 def test_zeno_limit_is_an_option_and_names_the_edges():
