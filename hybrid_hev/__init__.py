@@ -27,12 +27,13 @@ __all__ = ["simulate", "calibrate_lambda", "LambdaCalibration", "CalibrationErro
 
 def simulate(cycle: DriveCycle | str | Path, vehicle: VehicleParameters | str | Path | None = None,
              strategy: str = "hybrid", options: SimulationOptions | None = None,
-             ecms_lambda: float | str = "auto", **option_values) -> Result:
+             ecms_lambda: float | str = "auto", on_progress=None, **option_values) -> Result:
     """Simulate ``vehicle`` (default: the bundled one) over ``cycle`` (bundled name, CSV path or
     DriveCycle) with strategy ``hybrid``, ``ice`` or ``electric``.
 
     ``ecms_lambda`` (hybrid only): ``"auto"`` calibrates the ECMS equivalence factor for charge
     sustenance on this cycle (cached), a number fixes it, ``"vehicle"`` takes the vehicle file's value.
+    ``on_progress(simulation)`` is called as every simulation advances, the calibration's included.
     Other keyword arguments set :class:`SimulationOptions` fields (e.g. ``backend="reference"``)."""
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy '{strategy}'; choose one of {', '.join(STRATEGIES)}")
@@ -47,13 +48,13 @@ def simulate(cycle: DriveCycle | str | Path, vehicle: VehicleParameters | str | 
     calibration = None
     if strategy == "hybrid":
         if ecms_lambda == "auto":
-            calibration = calibrate_lambda(vehicle, cycle, options=options)
+            calibration = calibrate_lambda(vehicle, cycle, options=options, on_progress=on_progress)
             vehicle = vehicle.replace(**{"supervisor.ecms_lambda": calibration.ecms_lambda})
         elif ecms_lambda != "vehicle":
             if isinstance(ecms_lambda, str) or not ecms_lambda > 0:
                 raise ValueError(f"ecms_lambda must be 'auto', 'vehicle' or a positive number, got {ecms_lambda!r}")
             vehicle = vehicle.replace(**{"supervisor.ecms_lambda": float(ecms_lambda)})
-    result = Result.from_simulation(Simulation(cycle, vehicle, strategy, options).run())
+    result = Result.from_simulation(Simulation(cycle, vehicle, strategy, options, on_progress).run())
     result.ecms_lambda = vehicle.supervisor.ecms_lambda if strategy == "hybrid" else None
     result.lambda_calibration_runs = calibration.simulations if calibration is not None else 0
     return result

@@ -51,10 +51,12 @@ def _key(vehicle: VehicleParameters, cycle: DriveCycle) -> tuple[str, str]:
 
 
 def calibrate_lambda(vehicle: VehicleParameters, cycle: DriveCycle, tolerance: float = 0.002,
-                     max_simulations: int = 12, options: SimulationOptions = SimulationOptions()) -> LambdaCalibration:
+                     max_simulations: int = 12, options: SimulationOptions = SimulationOptions(),
+                     on_progress=None) -> LambdaCalibration:
     """The lambda for which the hybrid ends the cycle with |SOC_final - SOC_initial| < tolerance.
 
     Results are cached per vehicle (all parameters but lambda), cycle, tolerance and options.
+    ``on_progress`` is handed to every simulation (see :class:`Simulation`).
     """
     key = (*_key(vehicle, cycle), tolerance, options)
     if key in _CACHE:
@@ -68,7 +70,8 @@ def calibrate_lambda(vehicle: VehicleParameters, cycle: DriveCycle, tolerance: f
         if len(evaluated) >= max_simulations:
             raise CalibrationError(f"{cycle.name}: no charge-sustaining lambda within {max_simulations} simulations; "
                                    f"tried (lambda, SOC drift): {_format(evaluated)}")
-        sim = Simulation(cycle, vehicle.replace(**{"supervisor.ecms_lambda": lam}), "hybrid", options).run()
+        sim = Simulation(cycle, vehicle.replace(**{"supervisor.ecms_lambda": lam}), "hybrid", options,
+                         on_progress).run()
         value = float(sim.x[X_SOC] - sim.x_initial[X_SOC])
         evaluated.append((lam, value))
         known[lam] = value

@@ -8,14 +8,16 @@ Bad input ends with one line ``error: ...`` on stderr and exit status 2 (a trace
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from rich.console import Console
 
 from . import __version__
 from .drive_cycle import CycleError, bundled_cycles, load_cycle
-from .export import check_writable, events_csv, write_text_atomic, write_trace
+from .export import check_directory, check_writable, events_csv, write_text_atomic, write_trace
 from .parameters import ParameterError, load_vehicle
+from .plots import MissingExtraError
 from .simulate import SimulationError, SimulationOptions
 from .supervisor import STRATEGIES
 
@@ -48,14 +50,19 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--lambda", dest="ecms_lambda", default="auto", metavar="auto|VALUE",
                      help="ECMS equivalence factor of the hybrid: 'auto' calibrates it for charge sustenance "
                           "on this cycle (default), a number fixes it")
-    run.add_argument("--events-shown", type=int, default=12, metavar="N", help="events listed in the summary")
-    run.add_argument("--quiet", action="store_true", help="print nothing on success")
+    run.add_argument("--events-shown", default="12", metavar="N|all", help="events listed in the report (default: 12)")
+    run.add_argument("--plot", metavar="DIR", help="write the figures (PNG) into DIR; needs the 'plot' extra")
+    run.add_argument("--plain", action="store_true", help="no colour or escape codes (also with NO_COLOR)")
+    run.add_argument("--quiet", action="store_true", help="print nothing on success, no progress bar")
     run.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
 
     cmp = sub.add_parser("compare", help="ICE car against hybrid, in the layout of the thesis's chapter 3")
     cmp.add_argument("cycles", nargs="+", metavar="CYCLE", help="bundled cycles or CSV paths")
     cmp.add_argument("--vehicle", metavar="FILE", help="vehicle parameters (TOML); default: the bundled vehicle")
     cmp.add_argument("--json", metavar="FILE", help="write every result and the thesis's figures as JSON")
+    cmp.add_argument("--plot", metavar="DIR", help="write the figures, hybrid (a) over ICE (b), into DIR")
+    cmp.add_argument("--plain", action="store_true", help="no colour or escape codes (also with NO_COLOR)")
+    cmp.add_argument("--quiet", action="store_true", help="print nothing on success, no progress bar")
     cmp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
 
     cyc = sub.add_parser("cycles", help="list the bundled drive cycles")
@@ -78,8 +85,23 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _console(args) -> Console:
+    """stdout, without colour or escape codes with --plain or NO_COLOR (and when not a terminal)."""
+    plain = getattr(args, "plain", False) or bool(os.environ.get("NO_COLOR"))
+    return Console(color_system=None) if plain else Console()
+
+
+def _check_plot(directory: str | None) -> None:
+    if directory:
+        from .plots import require_matplotlib
+
+        require_matplotlib()
+        check_directory(directory)
+
+
 def _run(args) -> int:
     import hybrid_hev as hh
+    from .progress import RunProgress
     from .report import print_summary
 
     cycle = load_cycle(args.cycle)
@@ -87,19 +109,27 @@ def _run(args) -> int:
     for path in (args.json, args.events, args.trace):
         if path:
             check_writable(path)
+    _check_plot(args.plot)
     if not args.rtol > 0:
         raise ValueError(f"--rtol must be positive, got {args.rtol}")
     ecms_lambda = _lambda_option(args.ecms_lambda)
-    result = hh.simulate(cycle, vehicle, strategy=args.strategy, backend=args.backend, rtol=args.rtol,
-                         ecms_lambda=ecms_lambda)
+    events_shown = _events_shown_option(args.events_shown)
+    with RunProgress(enabled=not args.quiet) as progress:
+        result = hh.simulate(cycle, vehicle, strategy=args.strategy, backend=args.backend, rtol=args.rtol,
+                             ecms_lambda=ecms_lambda, on_progress=progress)
     if args.json:
         write_text_atomic(args.json, result.to_json() + "\n")
     if args.events:
         write_text_atomic(args.events, events_csv(result.events, vehicle.vehicle.wheel_radius_m))
     if args.trace:
         write_trace(args.trace, result.trace)
+    if args.plot:
+        from .plots import write_figures
+
+        write_figures([(f"{result.cycle}, {result.strategy}", result)], args.plot,
+                      prefix=f"{result.cycle}_{result.strategy}_")
     if not args.quiet:
-        print_summary(result, Console(), events_shown=args.events_shown)
+        print_summary(result, _console(args), events_shown=events_shown, vehicle=vehicle.source)
     return 0
 
 
@@ -142,6 +172,7 @@ def _modes(args) -> int:
 def _coverage(args) -> int:
     from .coverage import coverage, print_coverage
     from .parameters import model_parameters
+    from .progress import RunProgress
     from .simulate import Simulation
 
     if not 0.0 <= args.min_edge_coverage <= 100.0:
@@ -150,7 +181,9 @@ def _coverage(args) -> int:
     if args.json:
         check_writable(args.json)
     vehicle = load_vehicle()
-    cov = coverage([Simulation(c, vehicle, args.strategy).run() for c in cycles], args.strategy)
+    with RunProgress() as progress:
+        runs = [Simulation(c, vehicle, args.strategy, on_progress=progress).run() for c in cycles]
+    cov = coverage(runs, args.strategy)
     if args.json:
         write_text_atomic(args.json, cov.to_json() + "\n")
     print_coverage(cov, Console(), model_parameters(vehicle, args.strategy))
@@ -159,6 +192,19 @@ def _coverage(args) -> int:
               file=sys.stderr)
         return EXIT_CHECK_FAILED
     return 0
+
+
+def _events_shown_option(text: str) -> int | None:
+    """--events-shown: a count, or ``all`` (None)."""
+    if text == "all":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        raise ValueError(f"--events-shown takes 'all' or a whole number, got '{text}'") from None
+    if value < 0:
+        raise ValueError(f"--events-shown must not be negative, got {value}")
+    return value
 
 
 def _lambda_option(text: str) -> float | str:
@@ -176,16 +222,26 @@ def _lambda_option(text: str) -> float | str:
 def _compare(args) -> int:
     import json
 
-    from .comparison import compare, print_comparison
+    from .comparison import STRATEGY_PAIR, compare, print_comparison
+    from .progress import RunProgress
 
     cycles = [load_cycle(c) for c in args.cycles]
     vehicle = load_vehicle(args.vehicle)
     if args.json:
         check_writable(args.json)
-    comparison = compare(cycles, vehicle)
+    _check_plot(args.plot)
+    with RunProgress(enabled=not args.quiet) as progress:
+        comparison = compare(cycles, vehicle, on_progress=progress)
     if args.json:
         write_text_atomic(args.json, json.dumps(comparison.to_dict(), indent=2, default=float) + "\n")
-    print_comparison(comparison, Console())
+    if args.plot:
+        from .plots import write_figures
+
+        for cycle, pair in comparison.results.items():
+            panels = [(f"({letter}) {s}", pair[s]) for letter, s in zip("ab", STRATEGY_PAIR)]
+            write_figures(panels, args.plot, prefix=f"{cycle}_")
+    if not args.quiet:
+        print_comparison(comparison, _console(args))
     return 0
 
 
@@ -194,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"run": _run, "cycles": _cycles, "modes": _modes, "coverage": _coverage,
                 "compare": _compare}[args.command](args)
-    except (CycleError, ParameterError, SimulationError, OSError, ValueError) as err:
+    except (CycleError, ParameterError, SimulationError, MissingExtraError, OSError, ValueError) as err:
         if args.debug:
             raise
         print(f"error: {err}", file=sys.stderr)

@@ -6,13 +6,18 @@ import csv
 import io
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from .layout import X_SOC, X_W_E, X_W_IN, X_W_W
 
-__all__ = ["check_writable", "write_text_atomic", "events_csv", "trace_csv", "write_trace"]
+__all__ = ["check_writable", "check_directory", "write_atomic", "write_text_atomic", "events_csv", "trace_csv",
+           "write_trace"]
+
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)  # the process's umask, read by setting and restoring it
 
 
 def check_writable(path: str | Path) -> Path:
@@ -28,18 +33,41 @@ def check_writable(path: str | Path) -> Path:
     return p
 
 
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to a temporary file beside ``path``, then rename it into place."""
+def check_directory(path: str | Path) -> Path:
+    """Fail early (before a run) if files cannot be written into directory ``path`` (made if missing)."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OSError(f"{p}: not a directory")
+    existing = p if p.is_dir() else p.parent if str(p.parent) else Path(".")
+    if not existing.is_dir():
+        raise OSError(f"{p}: directory {existing} does not exist")
+    if not os.access(existing, os.W_OK):
+        raise OSError(f"{p}: directory {existing} is not writable")
+    return p
+
+
+def write_atomic(path: str | Path, write: Callable[[str], None], suffix: str = "") -> None:
+    """Let ``write(temporary_path)`` fill a file beside ``path``, then rename it into place.
+
+    ``suffix`` ends the temporary name, for writers that add their own extension (numpy's ``.npz``).
+    The file gets the permissions a newly created file would (the temporary one is private).
+    """
     p = check_writable(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent if str(p.parent) else ".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=suffix, dir=p.parent if str(p.parent) else ".")
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
+        write(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)
         os.replace(tmp, p)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path``, then rename it into place."""
+    write_atomic(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8", newline=""))
 
 
 def events_csv(log, wheel_radius_m: float) -> str:
@@ -66,16 +94,8 @@ def trace_csv(trace) -> str:
 
 def write_trace(path: str | Path, trace) -> None:
     """Write the trace as CSV, or as a compressed ``.npz`` when the name ends so."""
-    p = check_writable(path)
-    if p.suffix == ".npz":
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".npz", dir=p.parent if str(p.parent) else ".")
-        os.close(fd)
-        try:
-            np.savez_compressed(tmp, **{c: trace[c] for c in trace.columns})
-            os.replace(tmp, p)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+    if Path(path).suffix == ".npz":
+        write_atomic(path, lambda tmp: np.savez_compressed(tmp, **{c: trace[c] for c in trace.columns}),
+                     suffix=".npz")
     else:
-        write_text_atomic(p, trace_csv(trace))
+        write_text_atomic(path, trace_csv(trace))

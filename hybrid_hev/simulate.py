@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time as _time
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,11 +93,17 @@ def _guard_arrays(params, q, d, edges: list[Edge]):
 
 
 class Simulation:
-    """One run: state, discrete state, event memory, the event log and the sampled trace."""
+    """One run: state, discrete state, event memory, the event log and the sampled trace.
+
+    ``on_progress(simulation)``, when given, is called after every integration stretch (at each event,
+    and at least every output buffer of simulated time), outside the compiled code.
+    """
 
     def __init__(self, cycle: DriveCycle, vehicle: VehicleParameters, strategy: str,
-                 options: SimulationOptions = SimulationOptions()):
+                 options: SimulationOptions = SimulationOptions(),
+                 on_progress: Callable[["Simulation"], None] | None = None):
         self.cycle = cycle
+        self.on_progress = on_progress
         self.vehicle = vehicle
         self.strategy = strategy
         self.options = options
@@ -162,6 +169,8 @@ class Simulation:
             if self.t >= self.t_end:
                 break
             self._advance()
+            if self.on_progress is not None:
+                self.on_progress(self)
         self._account_time()
         self._record_row()
         self.wall_time_s = _time.perf_counter() - wall

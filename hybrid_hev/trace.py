@@ -5,8 +5,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .layout import (AUX_NAMES, CLUTCH_NAMES, D_CLUTCH, D_GEAR, D_MODE, N_AUX, N_STATE, STATE_NAMES, X_W_W,
-                     X_SOC)
+from .layout import (AUX_NAMES, CLUTCH_NAMES, D_CLUTCH, D_GEAR, D_MODE, N_AUX, N_STATE, STATE_NAMES, X_W_F,
+                     X_W_T, X_W_W, X_SOC)
 from .model import evaluate
 
 __all__ = ["Trace"]
@@ -43,6 +43,9 @@ class Trace:
         cols["speed_kmh"] = x[:, X_W_W] * p.vehicle_wheel_radius_m * 3.6
         cols["ref_speed_kmh"] = cols["v_ref_mps"] * 3.6
         cols["speed_error_kmh"] = cols["speed_kmh"] - cols["ref_speed_kmh"]
+        # speed differences across the flexible shafts, their twist rates (thesis Figures 3.5-3.8)
+        cols["prop_shaft_speed_diff_rad_s"] = x[:, X_W_T] - p.final_drive_ratio * x[:, X_W_F]
+        cols["drive_shaft_speed_diff_rad_s"] = x[:, X_W_F] - x[:, X_W_W]
         cols["soc"] = x[:, X_SOC]
         cols["mode"] = d[:, D_MODE].astype(np.int64)
         cols["clutch"] = d[:, D_CLUTCH].astype(np.int64)
