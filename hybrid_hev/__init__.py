@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from .calibration import CalibrationError, LambdaCalibration, calibrate_lambda
@@ -27,7 +28,8 @@ __all__ = ["simulate", "calibrate_lambda", "LambdaCalibration", "CalibrationErro
 
 def simulate(cycle: DriveCycle | str | Path, vehicle: VehicleParameters | str | Path | None = None,
              strategy: str = "hybrid", options: SimulationOptions | None = None,
-             ecms_lambda: float | str = "auto", on_progress=None, **option_values) -> Result:
+             ecms_lambda: float | str = "auto",
+             on_progress: Callable[[Simulation], None] | None = None, **option_values) -> Result:
     """Simulate ``vehicle`` (default: the bundled one) over ``cycle`` (bundled name, CSV path or
     DriveCycle) with strategy ``hybrid``, ``ice`` or ``electric``.
 

@@ -9,6 +9,7 @@ method inside it, stopping when |SOC_final - SOC_initial| < tolerance.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from scipy.optimize import brentq
@@ -52,7 +53,7 @@ def _key(vehicle: VehicleParameters, cycle: DriveCycle) -> tuple[str, str]:
 
 def calibrate_lambda(vehicle: VehicleParameters, cycle: DriveCycle, tolerance: float = 0.002,
                      max_simulations: int = 12, options: SimulationOptions = SimulationOptions(),
-                     on_progress=None) -> LambdaCalibration:
+                     on_progress: Callable[[Simulation], None] | None = None) -> LambdaCalibration:
     """The lambda for which the hybrid ends the cycle with |SOC_final - SOC_initial| < tolerance.
 
     Results are cached per vehicle (all parameters but lambda), cycle, tolerance and options.
