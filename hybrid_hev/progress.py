@@ -49,7 +49,7 @@ class RunProgress:
             self._progress = _DelayedProgress(
                 TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[simulated]}"),
                 TextColumn("{task.fields[events]} events"), TimeElapsedColumn(),
-                console=self.console, transient=True, delay_s=self.delay_s)
+                console=self.console, transient=True, refresh_per_second=4, delay_s=self.delay_s)
             self._task = self._progress.add_task("starting", total=None, simulated="", events=0)
             self._progress.start()
         return self
