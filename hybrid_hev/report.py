@@ -145,7 +145,7 @@ def _clutch_phase_table(result: Result) -> Table:
     t.add_row("phases", *(str(len(d)) for d in durations.values()))
     for label, stat in (("total", sum), ("mean", lambda d: sum(d) / len(d)), ("longest", max),
                         ("first", lambda d: d[0]), ("last", lambda d: d[-1])):
-        t.add_row(Text(f"{label} [s]"), *(f"{stat(d):.1f}" if d else "" for d in durations.values()))
+        t.add_row(Text(f"{label} [s]"), *(f"{stat(d):.1f}" if d or stat is sum else "" for d in durations.values()))
     return t
 
 
