@@ -181,3 +181,11 @@ def test_events_shown_takes_a_count_or_all(capsys):
     assert main(["run", "eudc", "--lambda", "2.6", "--events-shown", "some"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: --events-shown")
+
+
+def test_compare_plain_has_no_escape_codes_on_a_terminal(monkeypatch, capsys):
+    monkeypatch.setenv("FORCE_COLOR", "1")
+    monkeypatch.delenv("NO_COLOR", raising=False)
+    assert main(["compare", "eudc", "--plain"]) == 0
+    out = capsys.readouterr().out
+    assert not ESCAPE.search(out) and "Table 3.2 clutch couplings" in out
