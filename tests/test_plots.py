@@ -13,7 +13,7 @@ from hybrid_hev.cli import main
 matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
 
-from hybrid_hev.plots import FIGURES, figure  # noqa: E402
+from hybrid_hev.plots import FIGURES, figure
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 UNIT = re.compile(r"\[[^\]]+\]$")

@@ -10,9 +10,22 @@ from rich.console import Console
 
 import hybrid_hev as hh
 from hybrid_hev.cli import main
-from hybrid_hev.report import CLUTCH_GLYPHS, LABEL_CELLS, MODE_GLYPHS, print_summary, timeline_lines
+from hybrid_hev.report import (
+    CLUTCH_GLYPHS,
+    LABEL_CELLS,
+    MODE_GLYPHS,
+    print_summary,
+    timeline_lines,
+)
 from hybrid_hev.strips import SPARK_LEVELS, sparkline, state_cells, time_axis
-from hybrid_hev.timeline import Segment, clutch_phases, clutch_segments, gear_segments, mode_segments, time_in
+from hybrid_hev.timeline import (
+    Segment,
+    clutch_phases,
+    clutch_segments,
+    gear_segments,
+    mode_segments,
+    time_in,
+)
 
 ESCAPE = re.compile(r"\x1b\[")
 WIDTHS = (60, 73, 100, 160)
