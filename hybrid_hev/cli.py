@@ -52,7 +52,7 @@ def _parser() -> argparse.ArgumentParser:
                           "on this cycle (default), a number fixes it")
     run.add_argument("--events-shown", default="12", metavar="N|all", help="events listed in the report (default: 12)")
     run.add_argument("--plot", metavar="DIR", help="write the figures (PNG) into DIR; needs the 'plot' extra")
-    run.add_argument("--plain", action="store_true", help="no colour or escape codes (also with NO_COLOR)")
+    run.add_argument("--plain", action="store_true", help="no colour, no escape codes, no progress bar")
     run.add_argument("--quiet", action="store_true", help="print nothing on success, no progress bar")
     run.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
 
@@ -61,7 +61,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--vehicle", metavar="FILE", help="vehicle parameters (TOML); default: the bundled vehicle")
     cmp.add_argument("--json", metavar="FILE", help="write every result and the thesis's figures as JSON")
     cmp.add_argument("--plot", metavar="DIR", help="write the figures, hybrid (a) over ICE (b), into DIR")
-    cmp.add_argument("--plain", action="store_true", help="no colour or escape codes (also with NO_COLOR)")
+    cmp.add_argument("--plain", action="store_true", help="no colour, no escape codes, no progress bar")
     cmp.add_argument("--quiet", action="store_true", help="print nothing on success, no progress bar")
     cmp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
 
@@ -87,7 +87,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _console(args) -> Console:
     """stdout, without colour or escape codes with --plain or NO_COLOR (and when not a terminal)."""
-    plain = getattr(args, "plain", False) or bool(os.environ.get("NO_COLOR"))
+    plain = args.plain or bool(os.environ.get("NO_COLOR"))
     return Console(color_system=None) if plain else Console()
 
 
@@ -114,7 +114,7 @@ def _run(args) -> int:
         raise ValueError(f"--rtol must be positive, got {args.rtol}")
     ecms_lambda = _lambda_option(args.ecms_lambda)
     events_shown = _events_shown_option(args.events_shown)
-    with RunProgress(enabled=not args.quiet) as progress:
+    with RunProgress(enabled=not (args.quiet or args.plain)) as progress:
         result = hh.simulate(cycle, vehicle, strategy=args.strategy, backend=args.backend, rtol=args.rtol,
                              ecms_lambda=ecms_lambda, on_progress=progress)
     if args.json:
@@ -230,7 +230,7 @@ def _compare(args) -> int:
     if args.json:
         check_writable(args.json)
     _check_plot(args.plot)
-    with RunProgress(enabled=not args.quiet) as progress:
+    with RunProgress(enabled=not (args.quiet or args.plain)) as progress:
         comparison = compare(cycles, vehicle, on_progress=progress)
     if args.json:
         write_text_atomic(args.json, json.dumps(comparison.to_dict(), indent=2, default=float) + "\n")

@@ -16,9 +16,6 @@ from .layout import X_SOC, X_W_E, X_W_IN, X_W_W
 __all__ = ["check_writable", "check_directory", "write_atomic", "write_text_atomic", "events_csv", "trace_csv",
            "write_trace"]
 
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)  # the process's umask, read by setting and restoring it
-
 
 def check_writable(path: str | Path) -> Path:
     """Fail early (before a run) if ``path`` cannot be written."""
@@ -46,6 +43,13 @@ def check_directory(path: str | Path) -> Path:
     return p
 
 
+def _umask() -> int:
+    """The process's umask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def write_atomic(path: str | Path, write: Callable[[str], None], suffix: str = "") -> None:
     """Let ``write(temporary_path)`` fill a file beside ``path``, then rename it into place.
 
@@ -57,7 +61,7 @@ def write_atomic(path: str | Path, write: Callable[[str], None], suffix: str = "
     os.close(fd)
     try:
         write(tmp)
-        os.chmod(tmp, 0o666 & ~_UMASK)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, p)
     except BaseException:
         if os.path.exists(tmp):

@@ -55,7 +55,7 @@ def test_nothing_is_shown_off_a_terminal_or_before_the_delay(console, delay):
     assert "simulated" not in console.file.getvalue()
 
 
-def test_a_run_shows_the_bar_on_stderr_unless_quiet(monkeypatch, capsys):
+def test_a_run_shows_the_bar_on_stderr_unless_quiet_or_plain(monkeypatch, capsys):
     monkeypatch.setenv("FORCE_COLOR", "1")  # stderr counts as a terminal
     monkeypatch.setattr("hybrid_hev.progress.DELAY_S", 0.0)
     assert main(["run", "eudc", "--strategy", "ice", "--events-shown", "0"]) == 0
@@ -64,3 +64,5 @@ def test_a_run_shows_the_bar_on_stderr_unless_quiet(monkeypatch, capsys):
     assert main(["run", "eudc", "--strategy", "ice", "--quiet"]) == 0
     captured = capsys.readouterr()
     assert captured.out == "" and captured.err == ""
+    assert main(["run", "eudc", "--strategy", "ice", "--plain"]) == 0
+    assert capsys.readouterr().err == ""  # plain: no escape codes anywhere, so no bar
