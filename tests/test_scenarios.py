@@ -227,6 +227,12 @@ SCENARIOS = [
               pt("ice/slipping", "ice/open", "release for shift"),
               pt("ice/slipping", "ice/slipping", "slip reversal (torque above T_fmax)")),
              {"clutch.conventional.max_torque_nm": 80.0}),
+    Scenario("ice_open_input_shaft_too_slow_during_a_long_shift", "hybrid",
+             ((0, 0), (2, 0), (8, 16), (20, 20), (25, 0), (27, 0)),
+             (pt("ice/open", "electric/open", "input shaft too slow for the ICE"),),
+             {"battery.initial_soc": 0.45, "supervisor.ice_only_speed_kmh": 12.0,
+              "gearbox.upshift_kmh": [0.0, 10.0, 15.0, 70.0, 100.0],
+              "gearbox.downshift_kmh": [0.0, 2.0, 12.0, 50.0, 80.0], **LONG_SHIFT}),
     # ---------------------------------------------------------------- electric
     Scenario("electric_all_gears_braking_coasting_and_stops", "electric",
              ((0, 0), (2, 0), (30, 110), (40, 110), (60, 60), (70, 60), (75, 0), (80, 0), (90, 30), (100, 30),
@@ -286,11 +292,10 @@ def test_scenario_takes_its_edges(runs, scenario):
 # stops reaching its edge, fails the build). Each is reachable in principle but needs a timing no scenario
 # has found yet: the engine crossing the input-shaft speed while the shaft turns between the decouple and
 # couple speeds (lock-up as speeds cross), SOC crossing a threshold within a slip phase, a slip reversal
-# with the lock torque above T_fmax although the torque split keeps the engine's share below it, an
-# ICE-mode engagement with the shaft below the decouple speed, and, in the conventional car, the car
-# stopping while the clutch slips or is locked with the demand between traction_off and 0.
+# with the lock torque above T_fmax although the torque split keeps the engine's share below it, and, in
+# the conventional car, the car stopping while the clutch slips or is locked with the demand between
+# traction_off and 0.
 NEVER_TAKEN_HYBRID = {
-    'powertrain: ice/open -> electric/open [input shaft too slow for the ICE]',
     'powertrain: hybrid/slipping -> charging/slipping [SOC low]',
     'powertrain: charging/slipping -> electric/open [charged above soc_high]',
     'powertrain: ice/open -> ice/locked [lock-up as speeds cross]',
