@@ -203,7 +203,7 @@ class Simulation:
             if len(fired) > self.options.max_instant_events:
                 loops = ", ".join(dict.fromkeys(fired[-10:]))
                 raise ChatteringError(f"t = {self.t:.6f} s: more than {self.options.max_instant_events} transitions "
-                                      f"without time advancing; edges firing: {loops}")
+                                      f"without time advancing; edges firing: {loops}; state: {self._state_text()}")
 
     def _fire(self, index: int, edge: Edge) -> None:
         self._account_time()
@@ -234,11 +234,13 @@ class Simulation:
             edges = ", ".join(dict.fromkeys(f"{e.source} -> {e.target} [{e.label}]" for e in recent))
             raise ChatteringError(
                 f"t = {self.t:.6f} s: {n} transitions within {self.t - recent[0].t:.2e} s (limit: "
-                f"{self.options.zeno_window_s} s); edges: {edges}; state: v = {self._sig_value('v'):.3f} m/s, "
-                f"w_in = {self.x[X_W_IN]:.3f} rad/s, w_ICE = {self.x[X_W_E]:.3f} rad/s, SOC = {self.x[X_SOC]:.4f}")
+                f"{self.options.zeno_window_s} s); edges: {edges}; state: {self._state_text()}")
 
-    def _sig_value(self, name: str) -> float:
-        return float(self.evaluate()[1][SIGNAL_NAMES.index(name)])
+    def _state_text(self) -> str:
+        """The location and the key state values, for error messages."""
+        v = float(self.evaluate()[1][SIGNAL_NAMES.index("v")])
+        return (f"{self.automaton.location_of('powertrain', self.d)}, v = {v:.3f} m/s, w_in = {self.x[X_W_IN]:.3f} rad/s, "
+                f"w_ICE = {self.x[X_W_E]:.3f} rad/s, SOC = {self.x[X_SOC]:.4f}")
 
     def _set_location(self, edge: Edge) -> None:
         if edge.component == "powertrain":

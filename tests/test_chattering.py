@@ -1,0 +1,73 @@
+"""The chattering (Zeno) guard on a deliberately broken hysteresis.
+
+The accelerator counts as pressed above ``traction_on_n`` and as released below ``traction_off_n``;
+the loader insists on off < on. Built past the loader with off > on, a demand between the two makes
+both edges true at once: 'accelerator' and 'pedals released' fire back and forth at one instant.
+The guard must stop that run at the first such instant, naming the edges, the time and the state.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import hybrid_hev as hh
+from hybrid_hev.drive_cycle import DriveCycle
+from hybrid_hev.layout import X_SOC
+
+# 2 s standing, then 0 -> 54 km/h in 10 s and a cruise: the driver's demand ramps up through the band
+LAUNCH = DriveCycle("launch", [0.0, 2.0, 12.0, 40.0], [0.0, 0.0, 15.0, 15.0], [0.0] * 4, "synthetic", ())
+INVERTED = {"traction_on_n": 50.0, "traction_off_n": 100.0}   # [N]
+
+
+def _inverted_hysteresis() -> hh.VehicleParameters:
+    v = hh.load_vehicle().replace(**{"supervisor.ecms_lambda": 2.6})
+    return dataclasses.replace(v, supervisor=dataclasses.replace(v.supervisor, **INVERTED))
+
+
+def _run(options=hh.SimulationOptions()):
+    sim = hh.Simulation(LAUNCH, _inverted_hysteresis(), "hybrid", options)
+    with pytest.raises(hh.ChatteringError) as info:
+        sim.run()
+    return sim, str(info.value)
+
+
+def test_the_loader_refuses_the_inverted_hysteresis():
+    with pytest.raises(hh.ParameterError, match="traction_off_n must be below supervisor.traction_on_n"):
+        hh.load_vehicle().replace(**{"supervisor.traction_off_n": 100.0})
+
+
+def test_the_same_launch_with_the_bundled_hysteresis_does_not_chatter():
+    sim = hh.Simulation(LAUNCH, hh.load_vehicle().replace(**{"supervisor.ecms_lambda": 2.6}), "hybrid").run()
+    assert sim.t == LAUNCH.time_s[-1]
+    assert len(sim.log) < 50
+
+
+def test_inverted_hysteresis_raises_chattering_error_naming_edges_time_and_state():
+    sim, message = _run()
+    limit = hh.SimulationOptions().zeno_events
+    # raised at the first instant the demand enters the band, long before the launch ramp ends ...
+    assert sim.t < LAUNCH.time_s[1]
+    assert message.startswith(f"t = {sim.t:.6f} s: {limit} transitions within 0.00e+00 s")
+    # ... after the limit and not many more events: the run neither hangs nor crawls
+    assert limit < len(sim.log) <= limit + 5
+    assert len({e.t for e in sim.log[-limit:]}) == 1
+    # the two edges of the broken hysteresis, by location and label
+    assert "electric/open -> coasting/open [pedals released]" in message
+    assert "coasting/open -> electric/open [accelerator]" in message
+    # the state: location, speed, shaft speeds and SOC at that instant
+    location = sim.automaton.location_of("powertrain", sim.d)
+    assert f"state: {location}, v = " in message
+    assert f"SOC = {sim.x[X_SOC]:.4f}" in message
+    assert np.isfinite(sim.x).all()
+
+
+def test_instant_limit_applies_when_the_zeno_window_is_looser():
+    """With the Zeno limit out of reach, the transitions-at-one-instant limit stops the same loop."""
+    options = hh.SimulationOptions(zeno_events=10 ** 6, max_instant_events=40)
+    sim, message = _run(options)
+    assert "more than 40 transitions without time advancing" in message
+    assert "pedals released" in message and "accelerator" in message
+    assert "state: " in message and "SOC = " in message
+    assert sim.t < LAUNCH.time_s[1]
+    assert len(sim.log) <= 40 + 2
