@@ -25,8 +25,8 @@ def _inverted_hysteresis() -> hh.VehicleParameters:
     return dataclasses.replace(v, supervisor=dataclasses.replace(v.supervisor, **INVERTED))
 
 
-def _run(options=hh.SimulationOptions()):
-    sim = hh.Simulation(LAUNCH, _inverted_hysteresis(), "hybrid", options)
+def _run(options: hh.SimulationOptions | None = None):
+    sim = hh.Simulation(LAUNCH, _inverted_hysteresis(), "hybrid", options or hh.SimulationOptions())
     with pytest.raises(hh.ChatteringError) as info:
         sim.run()
     return sim, str(info.value)
