@@ -112,6 +112,8 @@ def _run(args) -> int:
     _check_plot(args.plot)
     if not args.rtol > 0:
         raise ValueError(f"--rtol must be positive, got {args.rtol}")
+    if args.events_shown < 0:
+        raise ValueError(f"--events-shown must not be negative, got {args.events_shown}")
     ecms_lambda = _lambda_option(args.ecms_lambda)
     events_shown = _events_shown_option(args.events_shown)
     with RunProgress(enabled=not (args.quiet or args.plain)) as progress:
