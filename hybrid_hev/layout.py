@@ -56,7 +56,8 @@ CLUTCH_NAMES = ("open", "slipping", "locked")
 Q_SHIFT_END = 0      # time the running shift's synchronization completes [s]
 Q_PENDING_SINCE = 1  # time the clutch began waiting to engage [s]
 Q_SLIP_SIGN = 2      # sign of the slip speed when the slip phase began [-]
-N_MEMORY = 3
+Q_SLIP_REVERSED_AT = 3  # time the running slip phase last reversed direction, -inf if it has not [s]
+N_MEMORY = 4
 
 # Signals: the named quantities guards compare with thresholds
 S_TIME = 0           # t [s]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from .layout import (A_T_CLUTCH, CLUTCH_LOCKED, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_SHIFT_TARGET,
-                     Q_PENDING_SINCE, Q_SHIFT_END, Q_SLIP_SIGN, X_W_E, X_W_EM, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER,
+                     Q_PENDING_SINCE, Q_SHIFT_END, Q_SLIP_REVERSED_AT, Q_SLIP_SIGN, X_W_E, X_W_EM, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER,
                      X_Z_ENGINE)
 from .physics.driveline import coupled_speed
 
@@ -114,6 +114,7 @@ def begin_slip(sim) -> None:
         dxdt = sim.evaluate()[0]
         slip = dxdt[X_W_E] - dxdt[X_W_IN]
     sim.q[Q_SLIP_SIGN] = 1.0 if slip >= 0.0 else -1.0
+    sim.q[Q_SLIP_REVERSED_AT] = -math.inf
 
 
 def break_away(sim) -> None:
@@ -123,10 +124,12 @@ def break_away(sim) -> None:
     d_locked[D_CLUTCH] = CLUTCH_LOCKED
     aux = sim.outputs(d_locked)
     sim.q[Q_SLIP_SIGN] = math.copysign(1.0, aux[A_T_CLUTCH])
+    sim.q[Q_SLIP_REVERSED_AT] = -math.inf
 
 
 def reverse_slip(sim) -> None:
     sim.q[Q_SLIP_SIGN] = -sim.q[Q_SLIP_SIGN]
+    sim.q[Q_SLIP_REVERSED_AT] = sim.t
 
 
 def await_engagement(sim) -> None:
@@ -174,11 +177,12 @@ def complete_shift(sim) -> None:
 
 def apply_engine_pattern(sim, ice_on: bool) -> None:
     """Start or stop the engine so that it matches the entered mode's pattern."""
+    before = sim.x.copy()
     if ice_on and not sim.d[D_ICE_ON]:
         sim.d[D_ICE_ON] = 1
         start_engine(sim)
-        sim.log_point("engine_start")
+        sim.log_point("engine_start", before)
     elif not ice_on and sim.d[D_ICE_ON]:
         sim.d[D_ICE_ON] = 0
         stop_engine(sim)
-        sim.log_point("engine_stop")
+        sim.log_point("engine_stop", before)

@@ -132,6 +132,7 @@ class Simulation:
         self.stats = {"steps": 0, "rejected": 0, "evaluations": 0, "jacobians": 0, "advance_calls": 0}
         self._t_mark = self.t
         self._pending_loss: dict[str, float] = {}
+        self._pending_points: list[Event] = []
         self._rows_t: list[np.ndarray] = []
         self._rows_x: list[np.ndarray] = []
         self._rows_d: list[np.ndarray] = []
@@ -158,8 +159,11 @@ class Simulation:
         self._pending_loss[kind] = self._pending_loss.get(kind, 0.0) + float(energy_j)
         self.losses[kind] += float(energy_j)
 
-    def log_point(self, kind: str) -> None:
-        self.log.append(Event(self.t, kind, "", "", kind.replace("_", " "), "", self.x.copy(), self.x.copy()))
+    def log_point(self, kind: str, state_before: np.ndarray) -> None:
+        """Record a point event (engine start or stop) of the reset being applied; it is logged right
+        after the transition that caused it."""
+        self._pending_points.append(Event(self.t, kind, "", "", kind.replace("_", " "), "", self.x.copy(),
+                                          state_before.copy()))
 
     # --- the loop -------------------------------------------------------------------------------
     def run(self) -> "Simulation":
@@ -213,6 +217,7 @@ class Simulation:
         source = self.automaton.location_of(edge.component, self.d)
         self._set_location(edge)
         self._pending_loss = {}
+        self._pending_points = []
         if edge.reset is not None:
             edge.reset(self)
         kind = {"gearbox": "gear", "em_sync": "em_sync"}.get(edge.component, "")
@@ -222,6 +227,8 @@ class Simulation:
         energy_kind = ",".join(k for k in self._pending_loss)
         self.log.append(Event(self.t, kind, source, edge.target, edge.label, edge.guard_text(self.p), self.x.copy(),
                               before, energy, energy_kind))
+        for point in self._pending_points:
+            self.log.append(point)
         self.edge_counts[index] += 1
         self._check_zeno()
         self._record_row()

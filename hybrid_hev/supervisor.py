@@ -6,7 +6,8 @@ Clutch in the clutch-on modes (AMT behaviour, documented in docs/modes.md):
 - engaging with |slip| <= lock_slip locks at once (momentum-conserving reset, loss logged);
   otherwise the clutch slips (launch, or after the synchronization timeout);
 - slipping locks when the slip reverses and the torque needed to stay locked is within T_fmax (and,
-  in gear, the input shaft turns above the decouple speed), else the slip reverses direction; a locked
+  in gear, the input shaft turns above the decouple speed), else the slip reverses direction; a slip
+  that reverses again within the stiction window is sticking and locks above idle; a locked
   clutch breaks away when that torque exceeds T_fmax, and slips when the input shaft falls below idle
   under traction (the engine is held above idle: hysteresis between idle and the decouple speed);
 - every shift opens the clutch and re-engages it after the synchronizer has engaged the new gear.
@@ -22,7 +23,8 @@ from .modes import load_modes
 from .automaton import Automaton, Condition, Edge, Mode, dominated_edges, gearbox_location, powertrain_location
 from .conditions import can_couple, must_decouple, no_traction, traction
 from .layout import (CLUTCH_LOCKED, CLUTCH_OPEN, CLUTCH_SLIPPING, D_GEAR, D_HELD, D_MODE,
-                     D_SHIFT_TARGET, MODE_STANDSTILL, MODE_STANDSTILL_CHARGING, Q_PENDING_SINCE, Q_SHIFT_END, Q_SLIP_SIGN,
+                     D_SHIFT_TARGET, MODE_STANDSTILL, MODE_STANDSTILL_CHARGING, Q_PENDING_SINCE, Q_SHIFT_END,
+                     Q_SLIP_REVERSED_AT, Q_SLIP_SIGN,
                      S_ABS_SLIP, S_LOCK_MARGIN, S_SLIP_DIRECTED, S_SPEED, S_TIME, S_W_IN)
 
 STRATEGY_MODES = {
@@ -34,12 +36,16 @@ STRATEGIES = tuple(STRATEGY_MODES)
 
 _STANDSTILL_MODES = (MODE_STANDSTILL, MODE_STANDSTILL_CHARGING)
 SLIP_DEADBAND_RAD_S = 0.01  # above the speed resolution of the integrator at default tolerances (~1e-3)
+# a slip that reverses again this soon after a reversal is sticking: friction drives it back towards
+# zero from both sides (driveline-driven reversals lie a part of a shuffle period, >= 0.1 s, apart)
+STICTION_WINDOW_S = 1e-3
 
 matched = Condition(S_ABS_SLIP, "<", lambda p, q, d: p.clutch_actuation_lock_slip_rad_s, "lock_slip")
 unmatched = Condition(S_ABS_SLIP, ">", lambda p, q, d: p.clutch_actuation_lock_slip_rad_s, "lock_slip")
 below_couple_speed = Condition(S_W_IN, "<", can_couple.threshold, "couple_speed")
 # validated: decouple_speed >= idle_speed, so an input shaft below idle is below the decouple speed too
 below_idle = Condition(S_W_IN, "<", lambda p, q, d: p.engine_idle_speed_rad_s, "idle_speed", (must_decouple,))
+above_idle = Condition(S_W_IN, ">", lambda p, q, d: p.engine_idle_speed_rad_s, "idle_speed")
 lock_speed_if_in_gear = Condition(
     S_W_IN, ">", lambda p, q, d: p.supervisor_decouple_speed_rad_s if d[D_GEAR] > 0 else -math.inf,
     "decouple_speed (in gear)")
@@ -54,6 +60,8 @@ sync_timed_out = Condition(S_TIME, ">", lambda p, q, d: q[Q_PENDING_SINCE] + p.c
 # a deadband keeps integration error near zero slip from reading as a reversal
 slip_reversed = Condition(S_SLIP_DIRECTED, "<", lambda p, q, d: -SLIP_DEADBAND_RAD_S, "-slip deadband")
 lock_holds = Condition(S_LOCK_MARGIN, ">", lambda p, q, d: 0.0, "0")
+reversed_just_now = Condition(S_TIME, "<", lambda p, q, d: q[Q_SLIP_REVERSED_AT] + STICTION_WINDOW_S,
+                              "last slip reversal + stiction window")
 lock_exceeded = Condition(S_LOCK_MARGIN, "<", lambda p, q, d: 0.0, "0")
 shift_done = Condition(S_TIME, ">", lambda p, q, d: q[Q_SHIFT_END], "shift end")
 
@@ -103,6 +111,8 @@ def _clutch_edges(mode: Mode) -> list[Edge]:
         e(s, o, "release for shift", 100, (), None, _shifting, "shift in progress"),
         e(s, s, "slip reversal (engine held above idle)", 104, (slip_reversed, must_decouple),
           resets.reverse_slip, _in_gear, "in gear"),
+        e(s, k, "lock-up (sticking above idle)", 101, (slip_reversed, reversed_just_now, lock_holds, above_idle),
+          resets.lock_clutch, _in_gear, "in gear"),
         e(s, o, "release (anti-stall)", 103, (no_traction, must_decouple), resets.await_engagement,
           _in_gear, "in gear"),
         e(k, o, "release for shift", 100, (), resets.await_engagement, _shifting, "shift in progress"),

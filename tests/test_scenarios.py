@@ -272,6 +272,13 @@ SCENARIOS = [
              ((0, 0), (2, 0), (10, 8), (20, 8), (24, 0), (40, 0)),
              (pt("ice/slipping", "ice/open", "release (anti-stall)"),),
              {}, ((0, 0.05), (40, 0.05))),
+    # a heavier car launched hard: in gear 2 the engine is held above idle by slipping, and the slip
+    # sticks (friction drives it back to zero from both sides) below the decouple speed
+    Scenario("ice_sticking_slip_locks_above_idle", "ice",
+             ((0, 0), (1, 0), (3.8, 25.2), (10.8, 0), (13.8, 0)),
+             (pt("ice/slipping", "ice/slipping", "slip reversal (engine held above idle)"),
+              pt("ice/slipping", "ice/locked", "lock-up (sticking above idle)")),
+             {"vehicle.mass_kg": 1570.3125, "vehicle.rolling_resistance": 0.00875}),
 ]
 
 
@@ -292,9 +299,10 @@ def test_scenario_takes_its_edges(runs, scenario):
 # stops reaching its edge, fails the build). Each is reachable in principle but needs a timing no scenario
 # has found yet: the engine crossing the input-shaft speed while the shaft turns between the decouple and
 # couple speeds (lock-up as speeds cross), SOC crossing a threshold within a slip phase, a slip reversal
-# with the lock torque above T_fmax although the torque split keeps the engine's share below it, and, in
-# the conventional car, the car stopping while the clutch slips or is locked with the demand between
-# traction_off and 0.
+# with the lock torque above T_fmax although the torque split keeps the engine's share below it, a slip
+# that sticks below the decouple speed while the engine is held above idle (taken by the conventional
+# car's scenario above), and, in the conventional car, the car stopping while the clutch slips or is
+# locked with the demand between traction_off and 0.
 NEVER_TAKEN_HYBRID = {
     'powertrain: hybrid/slipping -> charging/slipping [SOC low]',
     'powertrain: charging/slipping -> electric/open [charged above soc_high]',
@@ -303,10 +311,12 @@ NEVER_TAKEN_HYBRID = {
     'powertrain: charging/open -> charging/locked [lock-up as speeds cross]',
     'powertrain: standstill_charging/slipping -> standstill_charging/slipping [slip reversal (torque above T_fmax)]',
     'powertrain: hybrid/slipping -> hybrid/slipping [slip reversal (torque above T_fmax)]',
+    'powertrain: ice/slipping -> ice/locked [lock-up (sticking above idle)]',
+    'powertrain: hybrid/slipping -> hybrid/locked [lock-up (sticking above idle)]',
+    'powertrain: charging/slipping -> charging/locked [lock-up (sticking above idle)]',
 }
 NEVER_VISITED_HYBRID = set()
 NEVER_TAKEN_ICE = {
-    'powertrain: ice/slipping -> standstill/open [car stopped]',
     'powertrain: ice/locked -> standstill/open [car stopped]',
 }
 NEVER_VISITED_ICE = set()
