@@ -66,6 +66,7 @@ def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
     # quadratures get honest absolute tolerances here (a huge one spoils scipy's numerical Jacobian)
     atol = np.concatenate([sim._atol, _QUADRATURE_ATOL])
     while t < sim.t_end:
+        armed = np.array([event(t, x) <= 0.0 for event in events])  # positive at the start: waits to cross
         k = np.searchsorted(sim.breaks, t, side="right")
         t1 = min(sim.breaks[k], sim.t_end) if k < sim.breaks.shape[0] else sim.t_end
         grid = np.arange(out_next, t1, o.output_step_s) if out_next < t1 else np.empty(0)
@@ -88,9 +89,11 @@ def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
             n_out += 1
             out_next = tj + o.output_step_s
         if fired >= 0:
-            # guards that crossed at the same located time: the first listed (highest priority) wins
-            fired = min(j for j, te in enumerate(sol.t_events) if te.size and te[0] == t_event)
             t_event, x_event = _past_root(events[fired], sol.sol, t_event, t1)
+            # of the guards positive there (and armed, or crossed in this solve), the first listed (highest
+            # priority) wins, as on the compiled path: guards that share the crossing term cross together
+            fired = min(j for j, te in enumerate(sol.t_events)
+                        if (armed[j] or te.size) and events[j](t_event, x_event) > 0.0)
             return STATUS_EVENT, t_event, x_event, fired, 1e-3, n_out, out_next, steps, 0, evals
         t, x = t1, ys[:, -1].copy()
         if n_out > out_t.shape[0] - 1000:
