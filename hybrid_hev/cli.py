@@ -47,6 +47,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--backend", choices=("fast", "reference"), default="fast",
                      help="integrator: compiled Rosenbrock-W (fast) or scipy solve_ivp LSODA (reference)")
     run.add_argument("--rtol", type=float, default=SimulationOptions.rtol, help="relative tolerance")
+    run.add_argument("--repeat", type=int, default=1, metavar="N", help="drive the cycle N times back to back")
+    run.add_argument("--output-step", type=float, default=SimulationOptions.output_step_s, metavar="S",
+                     help="trace sampling interval [s] (default: %(default)s); a longer one keeps long runs small")
     run.add_argument("--lambda", dest="ecms_lambda", default="auto", metavar="auto|VALUE",
                      help="ECMS equivalence factor of the hybrid: 'auto' calibrates it for charge sustenance "
                           "on this cycle (default), a number fixes it")
@@ -104,7 +107,7 @@ def _run(args) -> int:
     from .progress import RunProgress
     from .report import print_summary
 
-    cycle = load_cycle(args.cycle)
+    cycle = load_cycle(args.cycle).repeated(args.repeat)
     vehicle = load_vehicle(args.vehicle)
     for path in (args.json, args.events, args.trace):
         if path:
@@ -112,13 +115,13 @@ def _run(args) -> int:
     _check_plot(args.plot)
     if not args.rtol > 0:
         raise ValueError(f"--rtol must be positive, got {args.rtol}")
-    if args.events_shown < 0:
-        raise ValueError(f"--events-shown must not be negative, got {args.events_shown}")
+    if not args.output_step > 0:
+        raise ValueError(f"--output-step must be positive, got {args.output_step}")
     ecms_lambda = _lambda_option(args.ecms_lambda)
     events_shown = _events_shown_option(args.events_shown)
     with RunProgress(enabled=not (args.quiet or args.plain)) as progress:
         result = hh.simulate(cycle, vehicle, strategy=args.strategy, backend=args.backend, rtol=args.rtol,
-                             ecms_lambda=ecms_lambda, on_progress=progress)
+                             output_step_s=args.output_step, ecms_lambda=ecms_lambda, on_progress=progress)
     if args.json:
         write_text_atomic(args.json, result.to_json() + "\n")
     if args.events:

@@ -94,6 +94,22 @@ class DriveCycle:
         """Sampled speeds (km/h)."""
         return self.speed_mps * 3.6
 
+    def repeated(self, times: int) -> DriveCycle:
+        """The cycle driven ``times`` times back to back, named ``NAME_xTIMES``; each repeat starts one
+        first-sample interval (s) after the previous one ends. The cycle must end at its start speed."""
+        if not (isinstance(times, int) and times >= 1):
+            raise CycleError(f"{self.name}: the number of repeats must be a whole number of at least 1, got {times}")
+        if times == 1:
+            return self
+        if self.speed_mps[-1] != self.speed_mps[0]:
+            raise CycleError(f"{self.name}: cannot be repeated back to back: it ends at {self.speed_mps[-1] * 3.6:g} "
+                             f"km/h but starts at {self.speed_mps[0] * 3.6:g} km/h")
+        period = self.time_s[-1] - self.time_s[0] + (self.time_s[1] - self.time_s[0])
+        return DriveCycle(f"{self.name}_x{times}",
+                          np.concatenate([self.time_s + k * period for k in range(times)]),
+                          np.tile(self.speed_mps, times), np.tile(self.grade_rad, times),
+                          f"{self.source} x {times}", self.header)
+
     def speed_at(self, t):
         """Speed (m/s) at time(s) ``t`` (s), linear between samples, held at the end values outside."""
         return np.interp(t, self.time_s, self.speed_mps)

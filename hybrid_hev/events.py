@@ -10,7 +10,7 @@ from .layout import STATE_NAMES, X_E_SLIP, X_W_E, X_W_IN
 
 __all__ = ["Event", "EventLog", "ClutchCoupling"]
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Event:
     """A transition at time ``t`` [s]: ``kind`` (mode, clutch, gear, em_sync, engine_start or engine_stop), its edge label and guard,
     the locations before and after, the state before and after the reset and the energy the reset

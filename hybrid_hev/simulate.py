@@ -26,6 +26,7 @@ from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON,
 from .model import evaluate
 from .parameters import VehicleParameters, model_parameters
 from .supervisor import build_automaton
+from .trace import TraceRows
 
 __all__ = ["SimulationOptions", "SimulationError", "ChatteringError", "Simulation"]
 
@@ -133,10 +134,8 @@ class Simulation:
         self._t_mark = self.t
         self._pending_loss: dict[str, float] = {}
         self._pending_points: list[Event] = []
-        self._rows_t: list[np.ndarray] = []
-        self._rows_x: list[np.ndarray] = []
-        self._rows_d: list[np.ndarray] = []
-        self._rows_q: list[np.ndarray] = []
+        self._rows = TraceRows(N_STATE, N_DISCRETE, N_MEMORY)
+        self._guard_texts: dict[int, str] = {}
         self._out_next = self.t
         self._h = 1e-3
         self._dxdt = np.zeros(N_STATE)
@@ -225,7 +224,9 @@ class Simulation:
             kind = "clutch" if d_before[D_MODE] == self.d[D_MODE] else "mode"
         energy = sum(self._pending_loss.values())
         energy_kind = ",".join(k for k in self._pending_loss)
-        self.log.append(Event(self.t, kind, source, edge.target, edge.label, edge.guard_text(self.p), self.x.copy(),
+        if index not in self._guard_texts:
+            self._guard_texts[index] = edge.guard_text(self.p)
+        self.log.append(Event(self.t, kind, source, edge.target, edge.label, self._guard_texts[index], self.x.copy(),
                               before, energy, energy_kind))
         for point in self._pending_points:
             self.log.append(point)
@@ -260,10 +261,7 @@ class Simulation:
             self.d[D_EM_SYNC] = 1 if edge.target == "engaged" else 0
 
     def _record_row(self) -> None:
-        self._rows_t.append(np.array([self.t]))
-        self._rows_x.append(self.x[None, :].copy())
-        self._rows_d.append(self.d[None, :].copy())
-        self._rows_q.append(self.q[None, :].copy())
+        self._rows.append(self.t, self.x, self.d, self.q)
 
     def _advance(self) -> None:
         candidates = [(i, e) for i, e in self.automaton.enabled_candidates(self.d) if e.conditions]
@@ -288,10 +286,7 @@ class Simulation:
         self.stats["jacobians"] += jacs
         self.stats["advance_calls"] += 1
         if n_out:
-            self._rows_t.append(buf_t[:n_out].copy())
-            self._rows_x.append(buf_x[:n_out].copy())
-            self._rows_d.append(np.repeat(self.d[None, :], n_out, axis=0))
-            self._rows_q.append(np.repeat(self.q[None, :], n_out, axis=0))
+            self._rows.extend(buf_t[:n_out], buf_x[:n_out], self.d, self.q)
         self._out_next = out_next
         self._h = max(h, 1e-6)
         self.t = float(t)
@@ -311,5 +306,4 @@ class Simulation:
     # --- collected output -----------------------------------------------------------------------
     def rows(self):
         """Sampled rows: (t, x, d, q), ordered in time, events included before and after each reset."""
-        return (np.concatenate(self._rows_t), np.concatenate(self._rows_x), np.concatenate(self._rows_d),
-                np.concatenate(self._rows_q))
+        return self._rows.arrays()

@@ -9,7 +9,62 @@ from .layout import (AUX_NAMES, CLUTCH_NAMES, D_CLUTCH, D_GEAR, D_MODE, N_AUX, N
                      X_W_T, X_W_W, X_SOC)
 from .model import evaluate
 
-__all__ = ["Trace"]
+__all__ = ["Trace", "TraceRows"]
+
+_BLOCK_ROWS = 8192
+
+
+class TraceRows:
+    """The sampled rows (t, x, d, q) of a run as they are recorded, in preallocated blocks of
+    ``block_rows`` rows (no per-row objects); :meth:`arrays` joins them into one block."""
+
+    def __init__(self, n_state: int, n_discrete: int, n_memory: int, block_rows: int = _BLOCK_ROWS):
+        self._shapes = (n_state, n_discrete, n_memory)
+        self._block_rows = block_rows
+        self._blocks: list[tuple[np.ndarray, ...]] = []   # filled blocks, of any length
+        self._block: tuple[np.ndarray, ...] | None = None  # the block being filled ...
+        self._n = 0                                        # ... and its rows in use
+
+    def append(self, t: float, x: np.ndarray, d: np.ndarray, q: np.ndarray) -> None:
+        """One row."""
+        self.extend(np.array([t]), x[None, :], d, q)
+
+    def extend(self, t: np.ndarray, x: np.ndarray, d: np.ndarray, q: np.ndarray) -> None:
+        """Rows at times ``t`` with states ``x`` (one row each) and one discrete state and memory."""
+        done = 0
+        while done < t.shape[0]:
+            if self._block is None or self._n == self._block_rows:
+                self._close_block()
+                n, (nx, nd, nq) = self._block_rows, self._shapes
+                self._block = (np.empty(n), np.empty((n, nx)), np.empty((n, nd), dtype=np.int64), np.empty((n, nq)))
+            take = min(t.shape[0] - done, self._block_rows - self._n)
+            bt, bx, bd, bq = self._block
+            rows = slice(self._n, self._n + take)
+            bt[rows] = t[done:done + take]
+            bx[rows] = x[done:done + take]
+            bd[rows] = d
+            bq[rows] = q
+            self._n += take
+            done += take
+
+    def _close_block(self) -> None:
+        if self._block is not None and self._n:
+            self._blocks.append(tuple(a[:self._n] for a in self._block))
+        self._block, self._n = None, 0
+
+    def __len__(self) -> int:
+        return sum(b[0].shape[0] for b in self._blocks) + self._n
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(t, x, d, q), every row in the order recorded. The blocks are joined in place: the rows
+        are held once afterwards."""
+        self._close_block()
+        if not self._blocks:
+            nx, nd, nq = self._shapes
+            return np.empty(0), np.empty((0, nx)), np.empty((0, nd), dtype=np.int64), np.empty((0, nq))
+        if len(self._blocks) != 1:
+            self._blocks = [tuple(np.concatenate([b[i] for b in self._blocks]) for i in range(4))]
+        return self._blocks[0]
 
 
 @nb.njit(cache=True)
@@ -32,8 +87,9 @@ class Trace:
     """
 
     def __init__(self, t, x, d, q, p, cycle_data, mode_names: dict[int, str], output_step_s: float):
-        order = np.argsort(t, kind="stable")
-        t, x, d, q = t[order], x[order], d[order], q[order]
+        if np.any(np.diff(t) < 0.0):  # the simulator records in time order; others may not
+            order = np.argsort(t, kind="stable")
+            t, x, d, q = t[order], x[order], d[order], q[order]
         aux = _auxiliary(t, x, d, q, p, cycle_data)
         cols: dict[str, np.ndarray] = {"t_s": t}
         for i, name in enumerate(STATE_NAMES):
