@@ -1,0 +1,31 @@
+"""The energy ledger closes on every bundled cycle and strategy (issue 8: residual below 0.1 % of the
+energy supplied). EUDC and FTP-75 with calibrated lambda are in test_simulation.py; here every cycle
+runs the hybrid with a fixed lambda (the ledger must close whatever the torque split), the ICE car,
+and the electric car on the cycles it can drive (from SOC 0.9; docs/validation.md lists the others)."""
+
+import pytest
+
+import hybrid_hev as hh
+
+RESIDUAL_LIMIT_PCT = 0.1
+ECMS_LAMBDA = 2.6
+CASES = [(c, s) for c in hh.bundled_cycles() for s in ("hybrid", "ice")] + [("eudc", "electric"), ("udds", "electric")]
+
+
+@pytest.mark.parametrize("cycle, strategy", CASES)
+def test_ledger_closes_on_every_bundled_cycle(cycle, strategy):
+    changes = {"supervisor.ecms_lambda": ECMS_LAMBDA}
+    if strategy == "electric":
+        changes["battery.initial_soc"] = 0.9
+    vehicle = hh.load_vehicle().replace(**changes)
+    r = hh.simulate(cycle, vehicle, strategy=strategy, ecms_lambda="vehicle")
+    e = r.energy_j
+    supplied = abs(e["engine_work"]) + abs(e["battery_electrochemical"]) + abs(e["starter"])
+    assert supplied > 1e6  # a whole cycle: megajoules
+    assert abs(r.energy_residual_j) < RESIDUAL_LIMIT_PCT / 100.0 * supplied
+    assert r.energy_residual_pct == pytest.approx(100.0 * r.energy_residual_j / supplied)
+    # losses are losses, and the road takes most of what is supplied
+    for loss in ("battery_loss", "machine_copper_loss", "clutch_slip", "clutch_lockup", "friction_brakes",
+                 "road_resistance", "viscous_damping"):
+        assert e[loss] >= 0.0, loss
+    assert e["road_resistance"] > 0.3 * supplied
