@@ -107,6 +107,8 @@ def _run(args) -> int:
     from .progress import RunProgress
     from .report import print_summary
 
+    if args.repeat < 1:
+        raise ValueError(f"--repeat must be at least 1, got {args.repeat}")
     cycle = load_cycle(args.cycle).repeated(args.repeat)
     vehicle = load_vehicle(args.vehicle)
     for path in (args.json, args.events, args.trace):

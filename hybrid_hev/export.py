@@ -23,6 +23,8 @@ def check_writable(path: str | Path) -> Path:
     parent = p.parent if str(p.parent) else Path(".")
     if p.is_dir():
         raise OSError(f"{p}: is a directory; give a file name")
+    if parent.exists() and not parent.is_dir():
+        raise OSError(f"{p}: {parent} is a file, not a directory")
     if not parent.is_dir():
         raise OSError(f"{p}: directory {parent} does not exist")
     if not os.access(parent, os.W_OK):
