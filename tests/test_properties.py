@@ -9,6 +9,8 @@ the suite draws the same ones.
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -115,10 +117,10 @@ def check_invariants(r: hh.Result, strategy: str) -> None:
     times = np.array([e.t for e in events])
     assert np.all(np.diff(times) >= 0.0)
     transitions = [e for e in events if e.kind not in POINT_KINDS]
-    for a, b in zip(transitions, transitions[1:]):
+    for a, b in pairwise(transitions):
         if a.t == b.t:
             np.testing.assert_array_equal(b.state_before, a.state)
-    for cause, point in zip(events, events[1:]):
+    for cause, point in pairwise(events):
         if point.kind in POINT_KINDS:
             assert cause.kind == "mode" and cause.t == point.t, (point.t, point.kind, cause.kind)
             running = point.state[X_W_E] > 0.0
