@@ -1,5 +1,5 @@
 """The terminal report of a run (rich): header, summary, mode / clutch / gear timelines, clutch
-phases, time in mode, transition counts per automaton edge, events.
+phases, energy ledger, time in mode, transition counts per automaton edge, events.
 
 Everything is read from the Result (its event log, trace and time shares); nothing is re-simulated.
 The layout follows ``console.width`` and holds down to 60 columns. A console without a colour system
@@ -15,7 +15,7 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from .result import Result
+from .result import LEDGER_SPENT, LEDGER_SUPPLIED, Result
 from .strips import sparkline, state_strip, time_axis
 from .timeline import (
     Segment,
@@ -149,6 +149,25 @@ def _clutch_phase_table(result: Result) -> Table:
     return t
 
 
+def _ledger_table(result: Result) -> Table:
+    """The energy ledger: every item supplied and spent, in kJ and as a share of the energy supplied."""
+    e = result.energy_j
+    supplied = sum(abs(e[k]) for k in LEDGER_SUPPLIED)
+    t = Table(title="energy ledger", title_justify="left")
+    t.add_column("item", overflow="fold")
+    t.add_column(Text("[kJ]"), justify="right")
+    t.add_column(Text("of supplied [%]"), justify="right", overflow="fold")
+    for side, keys in (("supplied", LEDGER_SUPPLIED), ("spent", LEDGER_SPENT)):
+        t.add_row(Text(side, style="bold"), "", "")
+        for k in keys:
+            share = f"{100 * e[k] / supplied:.3f}" if supplied else ""
+            t.add_row(f"  {k.replace('_', ' ')}", f"{e[k] / 1e3:.3f}", share)
+    t.add_row(Text("residual", style="bold"), f"{result.energy_residual_j / 1e3:.3f}",
+              f"{result.energy_residual_pct:.4f}")
+    t.add_row(Text("(fuel chemical energy)"), f"{e['fuel_chemical'] / 1e3:.3f}", "")
+    return t
+
+
 def _mode_table(result: Result) -> Table:
     modes = Table(title="time in mode", title_justify="left")
     modes.add_column("mode")
@@ -194,6 +213,7 @@ def print_summary(result: Result, console: Console | None = None, events_shown: 
         c.print(line, no_wrap=True, overflow="crop", crop=True)
     c.print()
     c.print(_clutch_phase_table(result))
+    c.print(_ledger_table(result))
     c.print(_mode_table(result))
     if result.edge_counts:
         c.print(_edge_table(result))

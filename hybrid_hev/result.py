@@ -15,7 +15,13 @@ from .layout import (X_DISTANCE, X_E_BAT_LOSS, X_E_BRAKE, X_E_DAMP, X_E_ECH, X_E
                      X_W_T, X_W_W, D_GEAR)
 from .trace import Trace
 
-__all__ = ["Result"]
+__all__ = ["LEDGER_SPENT", "LEDGER_SUPPLIED", "Result"]
+
+# the energy ledger (Result.energy_j): what is supplied, and where it goes; fuel_chemical is listed
+# beside them (the engine turns part of it into engine_work)
+LEDGER_SUPPLIED = ("engine_work", "battery_electrochemical", "starter")
+LEDGER_SPENT = ("battery_loss", "machine_copper_loss", "clutch_slip", "clutch_lockup", "synchronizers", "engine_stop",
+                "brake_hold", "friction_brakes", "road_resistance", "grade", "viscous_damping", "stored_change")
 
 def stored_energy(p, x: np.ndarray, gear: int) -> float:
     """Kinetic, spring and magnetic energy held in the powertrain and the car [J]."""
@@ -124,12 +130,8 @@ class Result:
             "viscous_damping": x[X_E_DAMP],
             "stored_change": stored_energy(p, x, int(sim.d[D_GEAR])) - stored_energy(p, sim.x_initial, 0),
         }
-        supplied = ledger["engine_work"] + ledger["battery_electrochemical"] + ledger["starter"]
-        spent = sum(ledger[k] for k in ("battery_loss", "machine_copper_loss", "clutch_slip", "clutch_lockup",
-                                        "synchronizers", "engine_stop", "brake_hold", "friction_brakes",
-                                        "road_resistance", "grade", "viscous_damping", "stored_change"))
-        residual = supplied - spent
-        gross = abs(ledger["engine_work"]) + abs(ledger["battery_electrochemical"]) + abs(ledger["starter"])
+        residual = sum(ledger[k] for k in LEDGER_SUPPLIED) - sum(ledger[k] for k in LEDGER_SPENT)
+        gross = sum(abs(ledger[k]) for k in LEDGER_SUPPLIED)
         return cls(
             cycle=sim.cycle.name, strategy=sim.strategy, backend=sim.options.backend, duration_s=duration,
             distance_km=distance_km, fuel_kg=x[X_FUEL],

@@ -29,3 +29,25 @@ def test_ledger_closes_on_every_bundled_cycle(cycle, strategy):
                  "road_resistance", "viscous_damping"):
         assert e[loss] >= 0.0, loss
     assert e["road_resistance"] > 0.3 * supplied
+
+
+def test_report_lists_every_ledger_item_and_the_residual():
+    from rich.console import Console
+
+    from hybrid_hev.report import print_summary
+    from hybrid_hev.result import LEDGER_SPENT, LEDGER_SUPPLIED
+
+    r = hh.simulate("eudc", strategy="hybrid", ecms_lambda=ECMS_LAMBDA)
+    console = Console(record=True, width=120, color_system=None)
+    print_summary(r, console)
+    lines = console.export_text().splitlines()
+    start = [line.rstrip() for line in lines].index("energy ledger")
+    table = "\n".join(lines[start:start + 25])
+    for key in LEDGER_SUPPLIED + LEDGER_SPENT:
+        row = next(line for line in table.splitlines() if f" {key.replace('_', ' ')} " in line)
+        assert f"{r.energy_j[key] / 1e3:.3f}" in row, key
+    residual = next(line for line in table.splitlines() if " residual " in line)
+    assert f"{r.energy_residual_pct:.4f}" in residual
+    # the rows are the whole ledger: supplied = spent + residual
+    assert sum(r.energy_j[k] for k in LEDGER_SUPPLIED) == pytest.approx(
+        r.energy_residual_j + sum(r.energy_j[k] for k in LEDGER_SPENT), rel=1e-12)
