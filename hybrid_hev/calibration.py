@@ -19,7 +19,7 @@ from .layout import X_SOC
 from .parameters import VehicleParameters
 from .simulate import Simulation, SimulationError, SimulationOptions
 
-__all__ = ["CalibrationError", "LambdaCalibration", "calibrate_lambda"]
+__all__ = ["CalibrationError", "LambdaCalibration", "calibrate_lambda", "lambda_option"]
 
 LAMBDA_RANGE = (0.5, 20.0)   # physical range of the equivalence factor [-]
 _STEP = 1.1                  # geometric step of the bracket search
@@ -126,3 +126,17 @@ class _Converged(Exception):
 
 def _format(evaluated) -> str:
     return ", ".join(f"({lam:.4g}, {value:+.4f})" for lam, value in evaluated)
+
+
+def lambda_option(text: str, words: tuple[str, ...] = ("auto",)) -> float | str:
+    """The ``--lambda`` option: one of ``words`` (``auto``: calibrate) or a positive number."""
+    if text in words:
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        choices = " or ".join([", ".join(f"'{w}'" for w in words), "a positive number"])
+        raise ValueError(f"--lambda takes {choices}, got '{text}'") from None
+    if not value > 0:
+        raise ValueError(f"--lambda must be positive, got {value}")
+    return value

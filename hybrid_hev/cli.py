@@ -1,4 +1,4 @@
-"""Command line: ``hybrid-hev run``, ``cycles``, ``modes`` and ``coverage``.
+"""Command line: ``hybrid-hev run``, ``compare``, ``cycles``, ``modes``, ``coverage`` and ``sweep``.
 
 Bad input ends with one line ``error: ...`` on stderr and exit status 2 (a traceback only with
 ``--debug``); output files are checked before the run and written atomically. A failed check
@@ -14,11 +14,13 @@ import sys
 from rich.console import Console
 
 from . import __version__
+from .calibration import lambda_option
 from .drive_cycle import CycleError, bundled_cycles, load_cycle
 from .export import check_directory, check_writable, events_csv, write_text_atomic, write_trace
 from .parameters import ParameterError, load_vehicle
 from .plots import MissingExtraError
 from .simulate import SimulationError, SimulationOptions
+from .study.command import add_arguments as sweep_arguments, run as sweep_command
 from .supervisor import STRATEGIES
 
 EXIT_USAGE = 2
@@ -85,6 +87,10 @@ def _parser() -> argparse.ArgumentParser:
                      help="exit with status 1 below this edge coverage [%%]")
     cov.add_argument("--json", metavar="FILE", help="write the coverage as JSON")
     cov.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+    sweep = sub.add_parser("sweep", help="clutch studies: parameter grids over cycles and strategies, in parallel")
+    sweep_arguments(sweep)
+    sweep.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     return parser
 
 
@@ -119,7 +125,7 @@ def _run(args) -> int:
         raise ValueError(f"--rtol must be positive, got {args.rtol}")
     if not args.output_step > 0:
         raise ValueError(f"--output-step must be positive, got {args.output_step}")
-    ecms_lambda = _lambda_option(args.ecms_lambda)
+    ecms_lambda = lambda_option(args.ecms_lambda)
     events_shown = _events_shown_option(args.events_shown)
     with RunProgress(enabled=not (args.quiet or args.plain)) as progress:
         result = hh.simulate(cycle, vehicle, strategy=args.strategy, backend=args.backend, rtol=args.rtol,
@@ -214,18 +220,6 @@ def _events_shown_option(text: str) -> int | None:
     return value
 
 
-def _lambda_option(text: str) -> float | str:
-    if text == "auto":
-        return text
-    try:
-        value = float(text)
-    except ValueError:
-        raise ValueError(f"--lambda takes 'auto' or a positive number, got '{text}'") from None
-    if not value > 0:
-        raise ValueError(f"--lambda must be positive, got {value}")
-    return value
-
-
 def _compare(args) -> int:
     import json
 
@@ -256,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": _run, "cycles": _cycles, "modes": _modes, "coverage": _coverage,
-                "compare": _compare}[args.command](args)
+                "compare": _compare, "sweep": sweep_command}[args.command](args)
     except (CycleError, ParameterError, SimulationError, MissingExtraError, OSError, ValueError) as err:
         if args.debug:
             raise

@@ -7,6 +7,7 @@ with a message naming the key, the value and the admissible range.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import tomllib
 from collections import namedtuple
@@ -17,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ParameterError", "VehicleParameters", "load_vehicle", "model_parameters"]
+__all__ = ["ParameterError", "VehicleParameters", "load_vehicle", "model_parameters", "parameter_paths",
+           "check_parameter_path"]
 
 
 class ParameterError(ValueError):
@@ -199,16 +201,45 @@ class VehicleParameters:
         raw = dataclasses.asdict(self)
         raw.pop("source")
         for path, value in dotted.items():
+            check_parameter_path(path)
             node = raw
             *parents, leaf = path.split(".")
             for key in parents:
-                if key not in node or not isinstance(node[key], dict):
-                    raise ParameterError(f"unknown parameter section '{path}'")
                 node = node[key]
-            if leaf not in node:
-                raise ParameterError(f"unknown parameter '{path}'")
             node[leaf] = value
         return _build(raw, self.source)
+
+
+def parameter_paths() -> list[str]:
+    """Every parameter's dotted path, as in the TOML file (``clutch.hybrid.max_torque_nm``, ...)."""
+    def walk(cls, prefix: str) -> list[str]:
+        out = []
+        for f in dataclasses.fields(cls):
+            if f.name == "source":
+                continue
+            name = f"{prefix}{f.name}"
+            out += walk(_SECTIONS[f.type], name + ".") if f.type in _SECTIONS else [name]
+        return out
+    return walk(VehicleParameters, "")
+
+
+def check_parameter_path(path: str) -> str:
+    """``path`` if it names a parameter; otherwise a ParameterError naming the closest valid paths."""
+    paths = parameter_paths()
+    if path in paths:
+        return path
+    section, _, leaf = path.rpartition(".")
+    inside = [p for p in paths if p.startswith(path + ".")]
+    # the same key with its unit suffix, or in a subsection (clutch.max_torque -> clutch.hybrid.max_torque_nm)
+    close = [p for p in paths if p.split(".")[0] == path.split(".")[0] and p.rsplit(".", 1)[1].startswith(leaf)]
+    close = close or difflib.get_close_matches(path, paths, n=2, cutoff=0.75)
+    if inside:
+        hint = f"; it is a section, its parameters are {', '.join(inside[:4])}{', ...' if len(inside) > 4 else ''}"
+    elif close:
+        hint = f"; did you mean {' or '.join(repr(p) for p in close[:3])}?"
+    else:
+        hint = "; parameters are named section.key as in the vehicle TOML file (e.g. supervisor.soc_low)"
+    raise ParameterError(f"unknown parameter '{path}'{hint}")
 
 
 def _check_value(where: str, f: dataclasses.Field, value: Any) -> Any:

@@ -1,0 +1,135 @@
+"""Where a study's runs execute: in this process, on a local process pool, or on a Dask cluster.
+
+Every executor yields ``(index, result)`` pairs as runs finish, in any order. The runs are
+deterministic, so the results do not depend on the executor. Executors are context managers: a
+process pool or a Dask client lives until the ``with`` block ends and can serve several sweeps.
+"""
+
+from __future__ import annotations
+
+import abc
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+
+__all__ = ["Executor", "ExecutorError", "SerialExecutor", "ProcessExecutor", "DaskExecutor"]
+
+
+class ExecutorError(ValueError):
+    """An executor cannot be set up (a missing optional dependency) or lost its workers."""
+
+
+class Executor(abc.ABC):
+    """The interface: ``map_unordered(fn, tasks)`` yields ``(index, fn(tasks[index]))`` as each ends."""
+
+    name = ""
+    workers = 1
+
+    @abc.abstractmethod
+    def map_unordered(self, fn: Callable, tasks: Sequence) -> Iterator[tuple[int, object]]:
+        """Run ``fn`` on every task; yield each index with its result as it finishes."""
+
+    def close(self) -> None:
+        """Release the workers."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class SerialExecutor(Executor):
+    """Runs one after another in this process."""
+
+    name = "serial"
+
+    def map_unordered(self, fn, tasks):
+        for i, task in enumerate(tasks):
+            yield i, fn(task)
+
+
+class ProcessExecutor(Executor):
+    """A pool of ``workers`` local processes (default: one per core), started by spawning.
+
+    Each new worker compiles the integrator on its first run (a few seconds).
+    """
+
+    name = "processes"
+
+    def __init__(self, workers: int | None = None):
+        self.workers = workers or os.cpu_count() or 1
+        if self.workers < 1:
+            raise ExecutorError(f"the number of worker processes must be at least 1, got {self.workers}")
+        self._pool: ProcessPoolExecutor | None = None
+
+    def map_unordered(self, fn, tasks):
+        if self._pool is None:
+            # spawned, not forked: a fork would copy this process's threads' locks (the progress bar's)
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+        pending = {self._pool.submit(fn, task): i for i, task in enumerate(tasks)}
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    i = pending.pop(future)
+                    yield i, future.result()
+        except BrokenProcessPool:
+            self.close()
+            raise ExecutorError("a worker process died; the finished runs are stored, rerun to compute "
+                                "the rest") from None
+        finally:
+            for future in pending:
+                future.cancel()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor(Executor):
+    """A Dask distributed cluster: the scheduler at ``address``, or a local cluster of
+    ``local_workers`` processes. The workers need hybrid_hev installed."""
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, local_workers: int | None = None):
+        if (address is None) == (local_workers is None):
+            raise ExecutorError("give either a Dask scheduler address or a number of local workers")
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise ExecutorError('the Dask executor needs dask.distributed: pip install "hybrid_hev[dask]"') from None
+        self._cluster = None
+        if address is None:
+            if local_workers < 1:
+                raise ExecutorError(f"the number of local Dask workers must be at least 1, got {local_workers}")
+            self._cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1, processes=True,
+                                         dashboard_address=None)
+            self._client = Client(self._cluster)
+        else:
+            self._client = Client(address)
+        self.workers = len(self._client.scheduler_info()["workers"])
+
+    def map_unordered(self, fn, tasks):
+        from dask.distributed import as_completed
+        from distributed import KilledWorker
+
+        futures = [self._client.submit(fn, task, pure=False) for task in tasks]
+        index = {future.key: i for i, future in enumerate(futures)}
+        try:
+            for future in as_completed(futures):
+                yield index[future.key], future.result()
+        except KilledWorker as err:
+            raise ExecutorError(f"Dask workers died running a task ({err}); the finished runs are stored, "
+                                "rerun to compute the rest") from None
+        finally:
+            self._client.cancel(futures)
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()

@@ -1,0 +1,168 @@
+"""Sweeps: grids, the resumable store, identical results on every executor, interruption and resume,
+failing configurations, and the `hybrid-hev sweep` command."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+import hybrid_hev as hh
+from hybrid_hev.cli import main
+from hybrid_hev.parameters import ParameterError
+from hybrid_hev.study import (DaskExecutor, ProcessExecutor, RunStore, SerialExecutor, Sweep, cartesian_points,
+                              parse_axis, read_points, run_sweep)
+from hybrid_hev.study.metrics import METRICS
+
+
+# --- grids --------------------------------------------------------------------------------------------
+
+def test_an_axis_takes_a_list_or_an_inclusive_range():
+    assert parse_axis("clutch.hybrid.max_torque_nm=120,160,200").values == (120.0, 160.0, 200.0)
+    assert parse_axis("supervisor.soc_low=0.25:0.35:0.05").values == (0.25, 0.3, 0.35)
+    assert parse_axis("supervisor.soc_low=0.25:0.36:0.05").values == (0.25, 0.3, 0.35)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("supervisor.soc_low", "PATH=v1,v2"),
+    ("supervisor.soc_low=0.3,x", "'x' is not a number"),
+    ("supervisor.soc_low=0.4:0.3:0.05", "lo <= hi and step > 0"),
+    ("supervisor.soc_low=0.3,0.3", "repeated"),
+])
+def test_a_malformed_axis_says_what_is_wrong(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_axis(text)
+
+
+def test_a_short_parameter_name_is_refused_naming_the_real_ones():
+    with pytest.raises(ParameterError) as err:
+        parse_axis("clutch.max_torque=120,160")
+    text = str(err.value)
+    assert "'clutch.max_torque'" in text
+    assert "clutch.hybrid.max_torque_nm" in text and "clutch.conventional.max_torque_nm" in text
+    with pytest.raises(ParameterError, match="did you mean 'supervisor.soc_low'"):
+        hh.load_vehicle().replace(**{"supervisor.soc_lo": 0.3})
+
+
+def test_the_grid_is_cartesian_and_point_files_list_points(tmp_path):
+    axes = [parse_axis("clutch.hybrid.max_torque_nm=150,200"), parse_axis("supervisor.soc_low=0.25,0.3")]
+    points = cartesian_points(axes)
+    assert len(points) == 4 and points[1] == (("clutch.hybrid.max_torque_nm", 150.0), ("supervisor.soc_low", 0.3))
+    csv_file = tmp_path / "points.csv"
+    csv_file.write_text("# two points\nclutch.hybrid.max_torque_nm,supervisor.soc_low\n150,0.25\n200,0.3\n")
+    toml_file = tmp_path / "points.toml"
+    toml_file.write_text('[[point]]\nclutch.hybrid.max_torque_nm = 150\n"supervisor.soc_low" = 0.25\n'
+                         '[[point]]\nclutch.hybrid.max_torque_nm = 200\nsupervisor.soc_low = 0.3\n')
+    assert read_points(csv_file) == read_points(toml_file) == [points[0], points[3]]
+
+
+# --- the store ------------------------------------------------------------------------------------------
+
+def test_the_store_skips_a_torn_last_line_and_appends_on_a_fresh_line(tmp_path):
+    path = tmp_path / "store.jsonl"
+    path.write_text(json.dumps({"key": "a", "metrics": {"x": 1}}) + "\n" + '{"key": "b", "metr')
+    with RunStore(path) as store:
+        assert "a" in store and "b" not in store and store.torn_lines == 1
+        store.add({"key": "c", "metrics": {"x": 3}})
+    with RunStore(path) as store:
+        assert len(store) == 2 and store.get("c")["metrics"] == {"x": 3} and store.torn_lines == 1
+
+
+# --- executors and resume -------------------------------------------------------------------------------
+
+def _comparable(outcome):
+    """What must not depend on the executor: keys, inputs, metrics, errors (not the wall time)."""
+    return [(r["key"], r["inputs"], r["metrics"], r["error"]) for r in outcome.records]
+
+
+def test_serial_process_pool_and_dask_give_identical_results():
+    # eudc with a fixed lambda: a short sweep whose clutch sizes change the couplings
+    sweep = Sweep((hh.load_cycle("eudc"),), tuple(cartesian_points([parse_axis("clutch.hybrid.max_torque_nm=150,200")])),
+                  ("hybrid", "ice"), ecms_lambda=2.6)
+    serial = run_sweep(sweep, SerialExecutor())
+    with ProcessExecutor(2) as pool:
+        pooled = run_sweep(sweep, pool)
+    with DaskExecutor(local_workers=2) as dask:
+        distributed = run_sweep(sweep, dask)
+    assert _comparable(serial) == _comparable(pooled) == _comparable(distributed)
+    assert (serial.executor, pooled.executor, distributed.executor) == ("serial", "processes", "dask")
+    hybrid = [r["metrics"] for r in serial.records if r["inputs"]["strategy"] == "hybrid"]
+    assert len(hybrid) == 2 and hybrid[0]["clutch_dissipated_energy_j"] != hybrid[1]["clutch_dissipated_energy_j"]
+    assert set(hybrid[0]) == set(METRICS) and hybrid[0]["ecms_lambda"] == 2.6
+
+
+def test_a_failing_configuration_records_its_error_and_the_sweep_goes_on(tmp_path):
+    sweep = Sweep((hh.load_cycle("eudc"),), tuple(cartesian_points([parse_axis("supervisor.soc_low=0.3,0.6")])),
+                  ("hybrid",), ecms_lambda=2.6)
+    with RunStore(tmp_path / "store.jsonl") as store:
+        outcome = run_sweep(sweep, SerialExecutor(), store)
+    ok, bad = outcome.records
+    assert ok["error"] is None and ok["metrics"]["clutch_couplings"] > 0
+    assert bad["metrics"] is None and "soc_low (0.6) must be below supervisor.soc_high" in bad["error"]
+    assert outcome.failed == 1 and outcome.computed == 2
+    with RunStore(tmp_path / "store.jsonl") as store:   # the error is a finished run too: not recomputed
+        again = run_sweep(sweep, SerialExecutor(), store)
+    assert again.computed == 0 and again.reused == 2 and again.records == outcome.records
+
+
+def _cli(*args):
+    return [sys.executable, "-m", "hybrid_hev.cli", "sweep", *args]
+
+
+def _finished_lines(path):
+    if not path.exists():
+        return []
+    return [line for line in path.read_text().splitlines() if line.endswith("}")]
+
+
+def test_a_killed_sweep_resumes_computing_only_the_missing_runs(tmp_path):
+    store = tmp_path / "store.jsonl"
+    args = ["ftp75", "--strategy", "ice", "--param", "clutch.conventional.max_torque_nm=300:550:50",
+            "--store", str(store), "--workers", "1", "--quiet"]
+    n = 6
+    proc = subprocess.Popen(_cli(*args), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not _finished_lines(store) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    finished = len(_finished_lines(store))
+    assert 1 <= finished < n, f"the sweep was killed after {finished} of {n} runs"
+    out = tmp_path / "sweep.json"
+    assert main(["sweep", *args, "--json", str(out)]) == 0     # the rerun, in this process
+    result = json.loads(out.read_text())
+    assert (result["runs"], result["reused"], result["computed"]) == (n, finished, n - finished)
+    keys = [json.loads(line)["key"] for line in _finished_lines(store)]
+    assert len(keys) == len(set(keys)) == n          # every run stored once: none computed twice
+    assert {r["key"] for r in result["records"]} == set(keys)
+
+
+# --- the command ----------------------------------------------------------------------------------------
+
+def test_sweep_command_writes_csv_and_json_and_prints_a_pivot(tmp_path, capsys):
+    csv_out, json_out = tmp_path / "s.csv", tmp_path / "s.json"
+    code = main(["sweep", "eudc", "--param", "clutch.hybrid.max_torque_nm=150,200", "--param",
+                 "supervisor.soc_low=0.3,0.6", "--lambda", "2.6", "--workers", "1", "--store",
+                 str(tmp_path / "store.jsonl"), "--csv", str(csv_out), "--json", str(json_out)])
+    assert code == 1                                   # soc_low 0.6 is above soc_high: two runs failed
+    text = capsys.readouterr().out
+    assert "clutch_couplings [-] · eudc · hybrid" in text and "clutch.hybrid.max_torque_nm \\ supervisor.soc_low" in text
+    data = json.loads(json_out.read_text())
+    assert (data["runs"], data["computed"], data["failed"]) == (4, 4, 2)
+    rows = csv_out.read_text().splitlines()
+    assert len(rows) == 5 and "clutch.hybrid.max_torque_nm" in rows[0] and "energy_per_coupling_j" in rows[0]
+
+
+def test_sweep_with_a_bad_parameter_is_a_one_line_error_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "s.json"
+    assert main(["sweep", "eudc", "--param", "clutch.max_torque=120,160", "--store", str(tmp_path / "st.jsonl"),
+                 "--json", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: unknown parameter 'clutch.max_torque'")
+    assert "clutch.hybrid.max_torque_nm" in err[0]
+    assert not out.exists() and not (tmp_path / "st.jsonl").exists()
