@@ -228,7 +228,7 @@ def check_parameter_path(path: str) -> str:
     paths = parameter_paths()
     if path in paths:
         return path
-    section, _, leaf = path.rpartition(".")
+    leaf = path.rpartition(".")[2]
     inside = [p for p in paths if p.startswith(path + ".")]
     # the same key with its unit suffix, or in a subsection (clutch.max_torque -> clutch.hybrid.max_torque_nm)
     close = [p for p in paths if p.split(".")[0] == path.split(".")[0] and p.rsplit(".", 1)[1].startswith(leaf)]

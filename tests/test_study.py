@@ -166,3 +166,9 @@ def test_sweep_with_a_bad_parameter_is_a_one_line_error_and_writes_nothing(tmp_p
     assert len(err) == 1 and err[0].startswith("error: unknown parameter 'clutch.max_torque'")
     assert "clutch.hybrid.max_torque_nm" in err[0]
     assert not out.exists() and not (tmp_path / "st.jsonl").exists()
+
+
+def test_the_dask_executor_without_dask_says_how_to_install_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)   # as if the extra were not installed
+    assert main(["sweep", "eudc", "--dask-local", "1", "--store", str(tmp_path / "st.jsonl")]) == 2
+    assert 'pip install "hybrid_hev[dask]"' in capsys.readouterr().err

@@ -15,8 +15,8 @@ from ..supervisor import STRATEGIES
 from .executors import DaskExecutor, ProcessExecutor, SerialExecutor
 from .grid import cartesian_points, parse_axis, read_points
 from .metrics import METRICS
-from .summary import print_sweep, sweep_csv, sweep_json
 from .store import RunStore
+from .summary import print_sweep, sweep_csv, sweep_json
 from .sweep import Sweep, run_sweep
 
 __all__ = ["add_arguments", "run"]
@@ -76,7 +76,7 @@ def run(args) -> int:
         if path:
             check_writable(path)
     n_runs = len(sweep.runs())
-    with RunStore(args.store) as store, _executor(args) as executor:
+    with _executor(args) as executor, RunStore(args.store) as store:
         progress = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[note]}"),
                             TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
                             console=Console(stderr=True), disable=args.quiet)
