@@ -65,8 +65,11 @@ def main() -> None:
     cycles = tuple(hh.load_cycle(c) for c in CYCLES)
     sweeps = {f"downsizing {s}": Sweep(cycles, tuple(cartesian_points([parse_axis(f"{CLUTCH[s]}={TORQUES}")])), (s,))
               for s in ("hybrid", "ice")}
-    sweeps["soc thresholds"] = Sweep(cycles, tuple(cartesian_points([parse_axis(SOC_LOW), parse_axis(SOC_HIGH)])),
-                                     ("hybrid",))
+    # the thresholds at the lambda that sustains charge with the thesis's thresholds, one per cycle
+    lambdas = {c.name: hh.calibrate_lambda(hh.load_vehicle(), c).ecms_lambda for c in cycles}
+    soc_points = tuple(cartesian_points([parse_axis(SOC_LOW), parse_axis(SOC_HIGH)]))
+    for c in cycles:
+        sweeps[f"soc thresholds {c.name}"] = Sweep((c,), soc_points, ("hybrid",), ecms_lambda=lambdas[c.name])
     store = RunStore(args.store) if args.store else None
     outcomes = {}
     t0 = time.perf_counter()
@@ -82,12 +85,14 @@ def main() -> None:
     for cycle in CYCLES:
         _downsizing_table(downsizing, cycle)
     print("\n### SOC thresholds")
-    soc = outcomes["soc thresholds"]
     for cycle in CYCLES:
+        soc = outcomes[f"soc thresholds {cycle}"]
+        print(f"\nλ fixed at {lambdas[cycle]:.4f}, the value that sustains charge on {cycle} with the thesis's "
+              "thresholds (0.3, 0.5).")
         _soc_pivot(soc, cycle, "clutch_couplings", "d", "clutch couplings")
         _soc_pivot(soc, cycle, "clutch_dissipated_energy_j", ".0f", "clutch dissipated energy [J]")
         _soc_pivot(soc, cycle, "fuel_l_per_100km", ".2f", "fuel [L/100 km]")
-        _soc_pivot(soc, cycle, "soc_drift", "+.4f", "SOC drift (charge sustenance)")
+        _soc_pivot(soc, cycle, "soc_drift", "+.3f", "SOC drift")
     if store is not None:
         store.close()
 

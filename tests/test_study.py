@@ -172,3 +172,40 @@ def test_the_dask_executor_without_dask_says_how_to_install_it(tmp_path, capsys,
     monkeypatch.setitem(sys.modules, "dask.distributed", None)   # as if the extra were not installed
     assert main(["sweep", "eudc", "--dask-local", "1", "--store", str(tmp_path / "st.jsonl")]) == 2
     assert 'pip install "hybrid_hev[dask]"' in capsys.readouterr().err
+
+
+def test_a_dead_pool_worker_is_an_executor_error_not_a_hang():
+    from hybrid_hev.study import ExecutorError
+
+    with ProcessExecutor(1) as pool, pytest.raises(ExecutorError, match="worker process died"):
+        list(pool.map_unordered(os._exit, [3]))        # the worker process ends itself
+
+
+_ORPHANS = """
+import os, sys, time
+from hybrid_hev.study import ProcessExecutor
+if __name__ == "__main__":
+    pool = ProcessExecutor(2)
+    runs = pool.map_unordered(time.sleep, [60, 60])
+    try:
+        next(runs)
+    except StopIteration:
+        pass
+"""
+
+
+def test_pool_workers_end_when_the_sweep_process_is_killed(tmp_path):
+    import psutil
+
+    script = tmp_path / "orphans.py"
+    script.write_text(_ORPHANS)
+    proc = subprocess.Popen([sys.executable, str(script)])
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 60
+    while len(workers := [p for p in parent.children() if "resource_tracker" not in " ".join(p.cmdline())]) < 2:
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait()
+    _, alive = psutil.wait_procs(workers, timeout=20)
+    assert not alive, "pool workers outlived the process that started them"

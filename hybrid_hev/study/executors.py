@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import abc
 import multiprocessing
+import multiprocessing.connection
 import os
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -68,7 +70,8 @@ class ProcessExecutor(Executor):
     def map_unordered(self, fn, tasks):
         if self._pool is None:
             # spawned, not forked: a fork would copy this process's threads' locks (the progress bar's)
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_exit_with_parent)
         pending = {self._pool.submit(fn, task): i for i, task in enumerate(tasks)}
         try:
             while pending:
@@ -88,6 +91,18 @@ class ProcessExecutor(Executor):
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+def _exit_with_parent() -> None:
+    """Worker initializer: end this worker when the process that started it dies. An orphaned pool
+    worker would otherwise wait on the pool's queue for ever (it holds both ends of the pipe)."""
+    parent = multiprocessing.parent_process()
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
 
 
 class DaskExecutor(Executor):
