@@ -6,6 +6,7 @@ python docs/generate_studies.py [--workers N] [--store FILE.jsonl]
 """
 
 import argparse
+import sys
 import time
 
 import hybrid_hev as hh
@@ -33,7 +34,7 @@ def _downsizing_table(outcomes, cycle):
                 continue
             torque = r["inputs"]["parameters"][CLUTCH[strategy]]
             if r["error"]:
-                print(f"| {torque:g} | {strategy} | failed: {r['error']} ||||||| ")
+                print(f"| {torque:g} | {strategy} | failed: {r['error'].split(';')[0]} | | | | | | |")
                 continue
             m = r["metrics"]
             print(f"| {torque:g} | {strategy} | {m['clutch_couplings']} | {m['clutch_slip_time_s']:.1f} "
@@ -79,8 +80,8 @@ def main() -> None:
     elapsed = time.perf_counter() - t0
     runs = sum(len(o.records) for o in outcomes.values())
     computed = sum(o.computed for o in outcomes.values())
-    print(f"<!-- {runs} runs ({computed} computed) on {pool.workers} worker processes in {elapsed:.0f} s -->")
-    print("\n### Downsizing: clutch maximum torque")
+    print(f"{runs} runs ({computed} computed) on {pool.workers} worker processes in {elapsed:.0f} s", file=sys.stderr)
+    print("## Results\n\n### Downsizing: clutch maximum torque")
     downsizing = {"hybrid": outcomes["downsizing hybrid"], "ice": outcomes["downsizing ice"]}
     for cycle in CYCLES:
         _downsizing_table(downsizing, cycle)

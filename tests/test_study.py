@@ -80,8 +80,8 @@ def _comparable(outcome):
 
 def test_serial_process_pool_and_dask_give_identical_results():
     # eudc with a fixed lambda: a short sweep whose clutch sizes change the couplings
-    sweep = Sweep((hh.load_cycle("eudc"),), tuple(cartesian_points([parse_axis("clutch.hybrid.max_torque_nm=150,200")])),
-                  ("hybrid", "ice"), ecms_lambda=2.6)
+    points = tuple(cartesian_points([parse_axis("clutch.hybrid.max_torque_nm=150,200")]))
+    sweep = Sweep((hh.load_cycle("eudc"),), points, ("hybrid", "ice"), ecms_lambda=2.6)
     serial = run_sweep(sweep, SerialExecutor())
     with ProcessExecutor(2) as pool:
         pooled = run_sweep(sweep, pool)

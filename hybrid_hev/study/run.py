@@ -77,7 +77,7 @@ def execute(spec: RunSpec) -> dict:
         result = simulate(spec.cycle, vehicle, strategy=spec.strategy, options=spec.options,
                           ecms_lambda=spec.ecms_lambda)
         record["metrics"] = run_metrics(result)
-    except Exception as err:  # noqa: BLE001 - any failure of one configuration is recorded, not raised
+    except Exception as err:  # any failure of one configuration is recorded, not raised
         record["error"] = f"{type(err).__name__}: {err}"
     record["wall_time_s"] = time.perf_counter() - t0
     return record
