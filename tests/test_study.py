@@ -209,3 +209,11 @@ def test_pool_workers_end_when_the_sweep_process_is_killed(tmp_path):
     proc.wait()
     _, alive = psutil.wait_procs(workers, timeout=20)
     assert not alive, "pool workers outlived the process that started them"
+
+
+def test_a_parameter_in_the_point_file_and_as_an_axis_is_refused(tmp_path, capsys):
+    points = tmp_path / "points.csv"
+    points.write_text("supervisor.soc_low\n0.3\n")
+    assert main(["sweep", "eudc", "--points", str(points), "--param", "supervisor.soc_low=0.25,0.3",
+                 "--store", str(tmp_path / "st.jsonl")]) == 2
+    assert "supervisor.soc_low is given twice" in capsys.readouterr().err

@@ -16,7 +16,7 @@ from .executors import DaskExecutor, ProcessExecutor, SerialExecutor
 from .grid import cartesian_points, parse_axis, read_points
 from .metrics import METRICS
 from .store import RunStore
-from .summary import print_sweep, sweep_csv, sweep_json
+from .summary import DEFAULT_PIVOTS, print_sweep, sweep_csv, sweep_json
 from .sweep import Sweep, run_sweep
 
 __all__ = ["add_arguments", "run"]
@@ -48,8 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--csv", metavar="FILE", help="write one row per run as CSV")
     parser.add_argument("--json", metavar="FILE", help="write the sweep (counts and every record) as JSON")
     parser.add_argument("--pivot", action="append", choices=list(METRICS), metavar="METRIC",
-                        help="metric of the pivot tables when two parameters vary "
-                             "(default: clutch_couplings and clutch_dissipated_energy_j)")
+                        help="metric of the pivot tables when two parameters vary (repeatable; default: "
+                             f"{' and '.join(DEFAULT_PIVOTS)})")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
 
 
@@ -95,5 +95,5 @@ def run(args) -> int:
     if args.json:
         write_text_atomic(args.json, sweep_json(outcome))
     if not args.quiet:
-        print_sweep(outcome, Console(), tuple(args.pivot or ("clutch_couplings", "clutch_dissipated_energy_j")))
+        print_sweep(outcome, Console(), tuple(args.pivot or DEFAULT_PIVOTS))
     return EXIT_RUNS_FAILED if outcome.failed else 0

@@ -62,7 +62,7 @@ class ProcessExecutor(Executor):
     name = "processes"
 
     def __init__(self, workers: int | None = None):
-        self.workers = workers or os.cpu_count() or 1
+        self.workers = (os.cpu_count() or 1) if workers is None else workers
         if self.workers < 1:
             raise ExecutorError(f"the number of worker processes must be at least 1, got {self.workers}")
         self._pool: ProcessPoolExecutor | None = None

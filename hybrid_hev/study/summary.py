@@ -15,7 +15,9 @@ from rich.table import Table
 from .metrics import METRICS
 from .sweep import SweepOutcome
 
-__all__ = ["print_sweep", "pivot_table", "records_table", "sweep_csv", "sweep_json"]
+__all__ = ["DEFAULT_PIVOTS", "print_sweep", "pivot_table", "records_table", "sweep_csv", "sweep_json"]
+
+DEFAULT_PIVOTS = ("clutch_couplings", "clutch_dissipated_energy_j")
 
 _SHOWN = {  # metric: (column title, format) of the terminal table; the CSV and JSON hold every metric
     "clutch_couplings": ("couplings", "{:d}"),
@@ -85,7 +87,7 @@ def pivot_table(outcome: SweepOutcome, metric: str, cycle: str, strategy: str) -
 
 
 def print_sweep(outcome: SweepOutcome, console: Console | None = None,
-                pivots: tuple[str, ...] = ("clutch_couplings", "clutch_dissipated_energy_j")) -> None:
+                pivots: tuple[str, ...] = DEFAULT_PIVOTS) -> None:
     """The run table, then, when exactly two parameters vary, a pivot table of each of ``pivots``
     for every cycle and strategy."""
     c = console or Console()

@@ -33,6 +33,11 @@ class Sweep:
         for s in self.strategies:
             if s not in STRATEGIES:
                 raise ValueError(f"unknown strategy '{s}'; choose from {', '.join(STRATEGIES)}")
+        for point in self.points:
+            paths = [path for path, _ in point]
+            if len(set(paths)) != len(paths):
+                twice = next(path for path in paths if paths.count(path) > 1)
+                raise ValueError(f"{twice} is given twice for one point (in the point file and as an axis?)")
         if self.ecms_lambda != "vehicle" and any(path == "supervisor.ecms_lambda" for p in self.points
                                                  for path, _ in p):
             raise ValueError("sweeping supervisor.ecms_lambda needs the lambda option 'vehicle' "
