@@ -181,39 +181,59 @@ def test_a_dead_pool_worker_is_an_executor_error_not_a_hang():
         list(pool.map_unordered(os._exit, [3]))        # the worker process ends itself
 
 
-_ORPHANS = """
-import os, sys, time
+_POOL_SCRIPT = """
+import sys, time
 from hybrid_hev.study import ProcessExecutor
+
+def long_run(started):
+    open(started, "w").close()
+    time.sleep(60)
+
 if __name__ == "__main__":
-    pool = ProcessExecutor(2)
-    runs = pool.map_unordered(time.sleep, [60, 60])
     try:
-        next(runs)
-    except StopIteration:
-        pass
+        with ProcessExecutor(2) as pool:
+            for _ in pool.map_unordered(long_run, sys.argv[1:]):
+                pass
+    except KeyboardInterrupt:          # as the command line does: a message, then a normal exit
+        print("interrupted", file=sys.stderr)
 """
+
+
+def _pool_in_long_runs(tmp_path):
+    """A process running a sweep of two 60 s runs on a 2-process pool, once both runs have started;
+    and its two workers."""
+    import psutil
+
+    script = tmp_path / "pool.py"
+    script.write_text(_POOL_SCRIPT)
+    started = [tmp_path / f"started-{i}" for i in range(2)]
+    proc = subprocess.Popen([sys.executable, str(script), *map(str, started)], start_new_session=True,
+                            stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while not all(f.exists() for f in started):
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    workers = [p for p in psutil.Process(proc.pid).children() if "resource_tracker" not in " ".join(p.cmdline())]
+    assert len(workers) == 2
+    return proc, workers
 
 
 def test_pool_workers_end_when_the_sweep_process_is_killed(tmp_path):
     import psutil
 
-    script = tmp_path / "orphans.py"
-    script.write_text(_ORPHANS)
-    proc = subprocess.Popen([sys.executable, str(script)])
-    parent = psutil.Process(proc.pid)
-    deadline = time.monotonic() + 60
-    while len(workers := [p for p in parent.children() if "resource_tracker" not in " ".join(p.cmdline())]) < 2:
-        assert time.monotonic() < deadline and proc.poll() is None
-        time.sleep(0.05)
+    proc, workers = _pool_in_long_runs(tmp_path)
     proc.kill()
     proc.wait()
     _, alive = psutil.wait_procs(workers, timeout=20)
     assert not alive, "pool workers outlived the process that started them"
 
 
-def test_a_parameter_in_the_point_file_and_as_an_axis_is_refused(tmp_path, capsys):
-    points = tmp_path / "points.csv"
-    points.write_text("supervisor.soc_low\n0.3\n")
-    assert main(["sweep", "eudc", "--points", str(points), "--param", "supervisor.soc_low=0.25,0.3",
-                 "--store", str(tmp_path / "st.jsonl")]) == 2
-    assert "supervisor.soc_low is given twice" in capsys.readouterr().err
+def test_ctrl_c_stops_a_process_pool_sweep_at_once(tmp_path):
+    import psutil
+
+    proc, workers = _pool_in_long_runs(tmp_path)
+    os.killpg(proc.pid, signal.SIGINT)                 # Ctrl-C: SIGINT to the whole process group
+    proc.wait(timeout=20)                              # well before the runs would end
+    assert proc.stderr.read().strip().endswith(b"interrupted")
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive

@@ -11,6 +11,7 @@ import abc
 import multiprocessing
 import multiprocessing.connection
 import os
+import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -33,14 +34,14 @@ class Executor(abc.ABC):
     def map_unordered(self, fn: Callable, tasks: Sequence) -> Iterator[tuple[int, object]]:
         """Run ``fn`` on every task; yield each index with its result as it finishes."""
 
-    def close(self) -> None:
-        """Release the workers."""
+    def close(self, wait: bool = True) -> None:
+        """Release the workers; ``wait=False`` (on an interruption) does not wait for running runs."""
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        self.close(wait=exc_type is None)
 
 
 class SerialExecutor(Executor):
@@ -71,7 +72,7 @@ class ProcessExecutor(Executor):
         if self._pool is None:
             # spawned, not forked: a fork would copy this process's threads' locks (the progress bar's)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_exit_with_parent)
+                                             initializer=_worker_init)
         pending = {self._pool.submit(fn, task): i for i, task in enumerate(tasks)}
         try:
             while pending:
@@ -87,15 +88,24 @@ class ProcessExecutor(Executor):
             for future in pending:
                 future.cancel()
 
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+    def close(self, wait: bool = True) -> None:
+        if self._pool is None:
+            return
+        if not wait:  # interrupted: stop the running runs too, or the interpreter's exit would wait for them
+            if hasattr(self._pool, "terminate_workers"):  # Python >= 3.14
+                self._pool.terminate_workers()
+            else:
+                for process in list(self._pool._processes.values()):
+                    process.terminate()
+        self._pool.shutdown(wait=wait, cancel_futures=True)
+        self._pool = None
 
 
-def _exit_with_parent() -> None:
-    """Worker initializer: end this worker when the process that started it dies. An orphaned pool
-    worker would otherwise wait on the pool's queue for ever (it holds both ends of the pipe)."""
+def _worker_init() -> None:
+    """Worker initializer. Ctrl-C is the coordinating process's to handle (it stores what finished),
+    so workers ignore SIGINT. A worker ends as soon as that process dies: an orphaned pool worker
+    would otherwise wait on the pool's queue for ever (it holds both ends of the pipe)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     parent = multiprocessing.parent_process()
 
     def watch() -> None:
@@ -144,7 +154,7 @@ class DaskExecutor(Executor):
         finally:
             self._client.cancel(futures)
 
-    def close(self) -> None:
+    def close(self, wait: bool = True) -> None:
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
