@@ -77,9 +77,10 @@ def run(args) -> int:
             check_writable(path)
     n_runs = len(sweep.runs())
     with _executor(args) as executor, RunStore(args.store) as store:
+        stderr = Console(stderr=True)
         progress = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[note]}"),
                             TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                            console=Console(stderr=True), disable=args.quiet)
+                            console=stderr, disable=args.quiet or not stderr.is_terminal)
         with progress:
             task = progress.add_task("sweep", total=n_runs, note="")
             counts = {"reused": 0, "failed": 0}

@@ -17,11 +17,13 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
+from ..plots import MissingExtraError
+
 __all__ = ["Executor", "ExecutorError", "SerialExecutor", "ProcessExecutor", "DaskExecutor"]
 
 
 class ExecutorError(ValueError):
-    """An executor cannot be set up (a missing optional dependency) or lost its workers."""
+    """An executor cannot be set up as asked, or lost its workers."""
 
 
 class Executor(abc.ABC):
@@ -127,7 +129,8 @@ class DaskExecutor(Executor):
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
-            raise ExecutorError('the Dask executor needs dask.distributed: pip install "hybrid_hev[dask]"') from None
+            raise MissingExtraError('the Dask executor needs dask.distributed; install it with: '
+                                    'pip install "hybrid_hev[dask]"') from None
         self._cluster = None
         if address is None:
             if local_workers < 1:
