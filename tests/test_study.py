@@ -237,3 +237,16 @@ def test_ctrl_c_stops_a_process_pool_sweep_at_once(tmp_path):
     assert proc.stderr.read().strip().endswith(b"interrupted")
     _, alive = psutil.wait_procs(workers, timeout=10)
     assert not alive
+
+
+def test_a_stored_run_of_another_model_version_is_computed_again(tmp_path, monkeypatch):
+    import hybrid_hev.study.run as run
+
+    sweep = Sweep((hh.load_cycle("eudc"),), strategies=("ice",))
+    with RunStore(tmp_path / "store.jsonl") as store:
+        first = run_sweep(sweep, SerialExecutor(), store)
+        monkeypatch.setattr(run, "model_version", lambda: "0.1.0+another-model")
+        changed = run_sweep(Sweep((hh.load_cycle("eudc"),), strategies=("ice",)), SerialExecutor(), store)
+    assert (first.computed, changed.computed, changed.reused) == (1, 1, 0)
+    assert changed.records[0]["key"] != first.records[0]["key"]
+    assert changed.records[0]["model_version"] == "0.1.0+another-model"

@@ -1,8 +1,9 @@
 """One run of a study: its inputs, the hash that keys it in the store, and its execution.
 
 A run's key is the SHA-256 of its inputs (the cycle's samples, the strategy, the whole vehicle with
-the run's parameter values, the lambda option, the simulation options) and the model version, so
-a stored record is reused only for the same computation.
+the run's parameter values, the lambda option, the simulation options) and the model version (the
+package version and a hash of the model's source), so a stored record is reused only for the same
+computation.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import hashlib
 import json
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 from ..drive_cycle import DriveCycle
 from ..parameters import VehicleParameters
@@ -23,11 +25,24 @@ from .metrics import run_metrics
 __all__ = ["RunSpec", "execute", "model_version"]
 
 
+@functools.cache
 def model_version() -> str:
-    """The version of the model whose results a store holds (the package version)."""
-    from .. import __version__
+    """The version of the model: the package version and a hash of the model's source and data files
+    (everything in hybrid_hev but the study package, the modes, the bundled vehicle), so that a
+    changed model never reuses a stored run."""
+    import hybrid_hev
+    import hybrid_hev.modes
 
-    return __version__
+    package = Path(hybrid_hev.__file__).parent
+    modes = Path(hybrid_hev.modes.__file__).parent
+    files = {f"hybrid_hev/{f.relative_to(package)}": f for f in package.rglob("*.py")
+             if f.relative_to(package).parts[0] not in ("study", "modes", "cycles")}
+    files.update({f"modes/{f.relative_to(modes)}": f for f in modes.rglob("*.py")})
+    files.update({f"data/{f.name}": f for f in (package / "data").glob("*.toml")})
+    digest = hashlib.sha256()
+    for name in sorted(files):   # by name inside the package, so that every installation agrees
+        digest.update(name.encode() + b"\0" + files[name].read_bytes())
+    return f"{hybrid_hev.__version__}+{digest.hexdigest()[:12]}"
 
 
 @dataclass(frozen=True)
