@@ -24,3 +24,34 @@ def cycle_reference(cycle, t):
     ``cycle`` is the (3, n) array of sample times, speeds and road angles; held outside its span.
     """
     return interp_linear(cycle[0], cycle[1], t), interp_linear(cycle[0], cycle[2], t)
+
+
+@nb.njit(cache=True)
+def _interval(xs, x):
+    """k with xs[k] <= x < xs[k + 1], clamped to 0 .. len(xs) - 2 (xs increasing, a tuple or an array)."""
+    k = 0
+    while k < len(xs) - 2 and x >= xs[k + 1]:
+        k += 1
+    return k
+
+
+@nb.njit(cache=True)
+def interp_linear_short(xs, ys, x):
+    """Linear interpolation in a short table (tuples), held constant outside it."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[len(xs) - 1]:
+        return ys[len(ys) - 1]
+    k = _interval(xs, x)
+    return ys[k] + (x - xs[k]) / (xs[k + 1] - xs[k]) * (ys[k + 1] - ys[k])
+
+
+@nb.njit(cache=True)
+def interp_piecewise_cubic(breaks, coefficients, x):
+    """Piecewise cubic c0 s^3 + c1 s^2 + c2 s + c3 with s = x - breaks[k] on [breaks[k], breaks[k + 1]];
+    ``coefficients`` holds (c0, c1, c2, c3) of each interval in turn (scipy's PPoly.c, transposed and
+    flattened); x is clamped to the breaks."""
+    x = min(max(x, breaks[0]), breaks[len(breaks) - 1])
+    k = _interval(breaks, x)
+    s = x - breaks[k]
+    return ((coefficients[4 * k] * s + coefficients[4 * k + 1]) * s + coefficients[4 * k + 2]) * s + coefficients[4 * k + 3]
