@@ -15,6 +15,7 @@ After the catalyst it is m_X (1 - eta_X) once the catalyst has lit off, m_X befo
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from collections import namedtuple
 from importlib import resources
@@ -79,9 +80,10 @@ def _rows(table) -> tuple[np.ndarray, np.ndarray]:
     return a[:, 0].copy(), a[:, 1].copy()
 
 
+@functools.cache
 def emission_model():
     """The tables of data/emissions.toml as a small tuple of floats and float tuples, the argument of
-    the compiled functions (spline coefficients computed here once, interval by interval)."""
+    the compiled functions (read once; spline coefficients computed interval by interval)."""
     text = resources.files("hybrid_hev.data").joinpath("emissions.toml").read_text(encoding="utf-8")
     raw = tomllib.loads(text)
     out: dict[str, object] = {k: float(v) for k, v in raw.items() if not isinstance(v, dict)}
