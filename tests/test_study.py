@@ -109,7 +109,9 @@ def test_a_failing_configuration_records_its_error_and_the_sweep_goes_on(tmp_pat
 
 
 def _cli(*args):
-    return [sys.executable, "-m", "hybrid_hev.cli", "sweep", *args]
+    # -P: the working directory is not put on sys.path, so the installed package is imported and not
+    # the source tree (whose modes/ and cycles/ are mapped into the package only by the installer)
+    return [sys.executable, "-P", "-m", "hybrid_hev.cli", "sweep", *args]
 
 
 def _finished_lines(path):
@@ -123,13 +125,15 @@ def test_a_killed_sweep_resumes_computing_only_the_missing_runs(tmp_path):
     args = ["ftp75", "--strategy", "ice", "--param", "clutch.conventional.max_torque_nm=300:550:50",
             "--store", str(store), "--workers", "1", "--quiet"]
     n = 6
-    proc = subprocess.Popen(_cli(*args), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(_cli(*args), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
         while not _finished_lines(store) and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
+        assert proc.poll() is None, f"the sweep ended before it could be killed: {proc.stderr.read()}"
         os.kill(proc.pid, signal.SIGKILL)
     finally:
+        proc.kill()
         proc.wait()
     finished = len(_finished_lines(store))
     assert 1 <= finished < n, f"the sweep was killed after {finished} of {n} runs"
