@@ -10,6 +10,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from . import compile_cache
+
+compile_cache.install()  # before any compiled function of the package is defined
+
 from .calibration import CalibrationError, LambdaCalibration, calibrate_lambda
 from .drive_cycle import CycleError, DriveCycle, bundled_cycles, load_cycle
 from .events import ClutchCoupling, Event, EventLog

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ParameterError", "VehicleParameters", "load_vehicle", "model_parameters", "parameter_paths",
-           "check_parameter_path"]
+__all__ = ["ModelParameters", "ParameterError", "VehicleParameters", "load_vehicle", "model_parameters",
+           "parameter_paths", "check_parameter_path"]
 
 
 class ParameterError(ValueError):
@@ -390,8 +390,8 @@ def _flatten(obj, prefix: str, out: dict) -> None:
 _RPM = math.pi / 30.0
 
 
-def model_parameters(params: VehicleParameters, strategy: str):
-    """The flat namedtuple the compiled model reads: SI units (rad/s), clutch chosen by strategy."""
+def _model_values(params: VehicleParameters, strategy: str) -> dict[str, Any]:
+    """The values the compiled model reads, by name: SI units (rad/s), clutch chosen by strategy."""
     flat: dict[str, Any] = {}
     _flatten(params, "", flat)
     flat.pop("source", None)
@@ -410,15 +410,14 @@ def model_parameters(params: VehicleParameters, strategy: str):
     flat["gearbox_upshift_mps"] = np.asarray(params.gearbox.upshift_kmh) / 3.6
     flat["gearbox_downshift_mps"] = np.asarray(params.gearbox.downshift_kmh) / 3.6
     flat["strategy_code"] = float({"hybrid": 0, "ice": 1, "electric": 2}[strategy])
-    names = sorted(flat)
-    cls = _model_tuple_type(tuple(names))
-    return cls(**{k: flat[k] for k in names})
+    return flat
 
 
-_TUPLE_TYPES: dict[tuple[str, ...], type] = {}
+# One class at module level (every vehicle file has the same fields): numba's on-disk cache keys the
+# compiled flow on its argument types, and a new process finds this class again by its name.
+ModelParameters = namedtuple("ModelParameters", sorted(_model_values(load_vehicle(), "hybrid")))
 
 
-def _model_tuple_type(names: tuple[str, ...]):
-    if names not in _TUPLE_TYPES:
-        _TUPLE_TYPES[names] = namedtuple("ModelParameters", names)
-    return _TUPLE_TYPES[names]
+def model_parameters(params: VehicleParameters, strategy: str):
+    """The flat namedtuple the compiled model reads: SI units (rad/s), clutch chosen by strategy."""
+    return ModelParameters(**_model_values(params, strategy))

@@ -18,7 +18,7 @@ import numpy as np
 from .automaton import Edge
 from .drive_cycle import DriveCycle
 from .events import Event, EventLog
-from .integrate import rosenbrock
+from .integrate import powertrain, rosenbrock
 from .integrate.reference import advance_reference
 from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, MODE_STANDSTILL,
                      N_DISCRETE, N_DYNAMIC, N_MEMORY, N_STATE, SIGNAL_NAMES, X_I_EM, X_PHI_D, X_PHI_P, X_SOC, X_W_E,
@@ -271,8 +271,8 @@ class Simulation:
         buf_t = np.empty(_BUFFER_ROWS)
         buf_x = np.empty((_BUFFER_ROWS, N_STATE))
         if o.backend == "fast":
-            status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = rosenbrock.advance(
-                evaluate, self.t, self.x, self.t_end, self.d, self.q, self.p, self.cycle_data, self.breaks,
+            status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = powertrain.advance(
+                self.t, self.x, self.t_end, self.d, self.q, self.p, self.cycle_data, self.breaks,
                 g_index, g_sign, g_thr, g_nterm, o.rtol, self._atol, N_DYNAMIC, self._h, o.max_step_s,
                 o.guard_resolution_s, o.event_tolerance_s, o.jacobian_reuse_steps, o.output_step_s,
                 self._out_next, buf_t, buf_x, 0)

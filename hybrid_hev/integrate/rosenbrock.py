@@ -86,7 +86,7 @@ def _write_samples(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t_until, out_dt, out_nex
     return out_n, out_next
 
 
-@nb.njit
+@nb.njit(inline="always")
 def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr, g_nterm,
             rtol, atol, n_dyn, h_init, h_max, guard_dt, event_tol, jac_every,
             out_dt, out_next, out_t, out_x, out_n0):

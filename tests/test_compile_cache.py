@@ -1,0 +1,60 @@
+"""The on-disk compile cache: the package's compiled functions are cached under a stamp of the whole
+package, so an edit to any module (a callee compiled into its callers) invalidates every entry, and
+other code keeps numba's own locators."""
+
+import os
+import shutil
+
+import numba as nb
+from numba.core import caching
+
+import hybrid_hev.compile_cache as cc
+from hybrid_hev.integrate import powertrain
+from hybrid_hev.model import evaluate
+
+
+def _copy_of_package(tmp_path):
+    root = tmp_path / "hybrid_hev"
+    shutil.copytree(cc.PACKAGE_DIR, root, ignore=shutil.ignore_patterns("__pycache__"))
+    return root
+
+
+def test_the_stamp_changes_when_a_callee_in_another_file_changes(tmp_path):
+    root = _copy_of_package(tmp_path)
+    before = cc.package_stamp(root)
+    engine = root / "physics" / "engine.py"
+    engine.write_text(engine.read_text().replace("return", "return 1.0 +", 1))
+    assert cc.package_stamp(root) != before
+
+
+def test_the_stamp_changes_when_a_module_is_added(tmp_path):
+    root = _copy_of_package(tmp_path)
+    before = cc.package_stamp(root)
+    (root / "physics" / "extra.py").write_text("X = 1\n")
+    assert cc.package_stamp(root) != before
+
+
+def test_the_stamp_follows_contents_not_modification_times(tmp_path):
+    root = _copy_of_package(tmp_path)
+    before = cc.package_stamp(root)
+    engine = root / "physics" / "engine.py"
+    st = engine.stat()
+    os.utime(engine, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
+    assert cc.package_stamp(root) == before
+
+
+def test_the_package_functions_use_the_package_stamp():
+    for dispatcher in (evaluate, powertrain.advance):
+        locator = dispatcher._cache._impl.locator
+        assert isinstance(locator, cc.LOCATORS)
+        assert locator.get_source_stamp() == cc.package_stamp()
+
+
+def test_functions_outside_the_package_keep_numbas_locators(tmp_path):
+    module = tmp_path / "outside.py"
+    module.write_text("def f(x):\n    return x + 1\n")
+    namespace = {}
+    exec(compile(module.read_text(), str(module), "exec"), namespace)
+    locator = caching.FunctionCache(namespace["f"])._impl.locator
+    assert not isinstance(locator, cc.LOCATORS)
+    assert nb.njit(namespace["f"])(1) == 2
