@@ -220,7 +220,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         if not (err <= 1.0):
             rejected += 1
             h *= 0.2 if not np.isfinite(err) else max(0.2, 0.8 * err ** (-1.0 / 3.0))
-            jac_age = jac_every
+            if jac_age > 0:  # a Jacobian from an earlier point may be the cause; a fresh one is kept
+                jac_age = jac_every
             if h < _H_MIN:
                 return STATUS_STEP_FAIL, t, x, -1, h, out_n, out_next, steps, rejected, evals, jacs
             continue
