@@ -2,6 +2,7 @@
 package, so an edit to any module (a callee compiled into its callers) invalidates every entry, and
 other code keeps numba's own locators."""
 
+import importlib.util
 import os
 import shutil
 
@@ -51,10 +52,11 @@ def test_the_package_functions_use_the_package_stamp():
 
 
 def test_functions_outside_the_package_keep_numbas_locators(tmp_path):
-    module = tmp_path / "outside.py"
-    module.write_text("def f(x):\n    return x + 1\n")
-    namespace = {}
-    exec(compile(module.read_text(), str(module), "exec"), namespace)
-    locator = caching.FunctionCache(namespace["f"])._impl.locator
+    path = tmp_path / "outside.py"
+    path.write_text("def f(x):\n    return x + 1\n")
+    spec = importlib.util.spec_from_file_location("outside", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    locator = caching.FunctionCache(module.f)._impl.locator
     assert not isinstance(locator, cc.LOCATORS)
-    assert nb.njit(namespace["f"])(1) == 2
+    assert nb.njit(module.f)(1) == 2
