@@ -69,7 +69,7 @@ class Result:
     energy_residual_j: float
     energy_residual_pct: float
     wall_time_s: float
-    solver: dict[str, int]
+    solver: dict[str, float]
     events: EventLog = field(repr=False)
     trace: Trace = field(repr=False)
     couplings: list[ClutchCoupling] = field(repr=False)

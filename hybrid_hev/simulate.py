@@ -130,7 +130,8 @@ class Simulation:
         self.losses: dict[str, float] = defaultdict(float)
         self.edge_counts: dict[int, int] = defaultdict(int)
         self.time_in: dict[str, dict[str, float]] = {c: defaultdict(float) for c in ("mode", "clutch", "gear")}
-        self.stats = {"steps": 0, "rejected": 0, "evaluations": 0, "jacobians": 0, "advance_calls": 0}
+        self.stats = {"steps": 0, "rejected": 0, "evaluations": 0, "jacobians": 0, "advance_calls": 0,
+                      "integrator_s": 0.0}
         self._t_mark = self.t
         self._pending_loss: dict[str, float] = {}
         self._pending_points: list[Event] = []
@@ -270,6 +271,7 @@ class Simulation:
         o = self.options
         buf_t = np.empty(_BUFFER_ROWS)
         buf_x = np.empty((_BUFFER_ROWS, N_STATE))
+        wall = _time.perf_counter()
         if o.backend == "fast":
             status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = powertrain.advance(
                 self.t, self.x, self.t_end, self.d, self.q, self.p, self.cycle_data, self.breaks,
@@ -280,6 +282,7 @@ class Simulation:
             status, t, x, fired, h, n_out, out_next, steps, rejected, evals = advance_reference(
                 self, g_index, g_sign, g_thr, g_nterm, buf_t, buf_x)
             jacs = 0
+        self.stats["integrator_s"] += _time.perf_counter() - wall
         self.stats["steps"] += steps
         self.stats["rejected"] += rejected
         self.stats["evaluations"] += evals
