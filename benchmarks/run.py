@@ -24,9 +24,9 @@ import subprocess
 import sys
 import tempfile
 import time
-import tracemalloc
 from pathlib import Path
 
+import bench_memory  # the sibling script: peak memory of one case in a fresh process
 import numba
 import numpy as np
 
@@ -254,39 +254,37 @@ def print_fastsim(f: dict) -> None:
 
 
 # --- scaling and throughput ---------------------------------------------------------------------
-def _back_to_back(cycle: hh.DriveCycle, times: int) -> hh.DriveCycle:
-    """``cycle`` driven ``times`` times, each repeat one sample interval after the previous one ends."""
-    period = cycle.time_s[-1] - cycle.time_s[0] + (cycle.time_s[1] - cycle.time_s[0])
-    return hh.DriveCycle(f"{cycle.name}_x{times}", np.concatenate([cycle.time_s + k * period for k in range(times)]),
-                         np.tile(cycle.speed_mps, times), np.tile(cycle.grade_rad, times),
-                         f"{cycle.source} x {times}", cycle.header)
+def _memory_in_fresh_process(factor: int) -> dict:
+    """bench_memory.py's measurement of one case (``factor`` x ftp75) in a fresh process."""
+    out = subprocess.run([sys.executable, bench_memory.__file__, "--cycle", "ftp75", "--child", str(factor), "0.1"],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def bench_scaling(repeats: int) -> list[dict]:
-    """ftp75 driven 1, 2, 4 and 8 times back to back (hybrid, ftp75's lambda): wall time, and the
-    peak of the memory the run allocates (tracemalloc, in a separate untimed run)."""
+    """ftp75 driven 1, 2, 4 and 8 times back to back (hybrid, bench_memory's fixed lambda): warm wall
+    time here, and the peak memory of the run in a fresh process (bench_memory.py)."""
     vehicle = hh.load_vehicle()
     base = hh.load_cycle("ftp75")
-    lam = hh.calibrate_lambda(vehicle, base).ecms_lambda
     rows = []
     for factor in SCALING_FACTORS:
-        cycle = _back_to_back(base, factor)
-        times, result = _timed(repeats, hh.simulate, cycle, vehicle, "hybrid", ecms_lambda=lam)
-        tracemalloc.start()
-        hh.simulate(cycle, vehicle, "hybrid", ecms_lambda=lam)
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
+        cycle = base.repeated(factor)
+        times, result = _timed(repeats, hh.simulate, cycle, vehicle, "hybrid", ecms_lambda=bench_memory.ECMS_LAMBDA)
+        memory = _memory_in_fresh_process(factor)
         rows.append({"repeats_of_ftp75": factor, "duration_s": cycle.duration_s, **_summary(times),
-                     "steps": result.solver["steps"], "peak_allocated_mib": peak / 2**20})
+                     "steps": result.solver["steps"], "peak_allocated_mb": memory["peak_mb"],
+                     "rss_growth_mb": memory["rss_growth_mb"]})
     return rows
 
 
 def print_scaling(rows: list[dict]) -> None:
-    print("\nScaling: ftp75 back to back, hybrid")
-    print(f"  {'x ftp75':>7s} {'min s':>7s} {'med s':>7s} {'s per ftp75':>11s} {'steps':>8s} {'peak MiB':>9s}")
+    print("\nScaling: ftp75 back to back, hybrid (memory: the run and its Result, in a fresh process)")
+    print(f"  {'x ftp75':>7s} {'min s':>7s} {'med s':>7s} {'s per ftp75':>11s} {'CPU s':>7s} {'steps':>8s} "
+          f"{'peak alloc MB':>13s} {'RSS growth MB':>13s}")
     for r in rows:
         print(f"  {r['repeats_of_ftp75']:7d} {r['min_s']:7.3f} {r['median_s']:7.3f} "
-              f"{r['median_s'] / r['repeats_of_ftp75']:11.3f} {r['steps']:8d} {r['peak_allocated_mib']:9.1f}")
+              f"{r['median_s'] / r['repeats_of_ftp75']:11.3f} {r['cpu_median_s']:7.2f} {r['steps']:8d} "
+              f"{r['peak_allocated_mb']:13.1f} {r['rss_growth_mb']:13.1f}")
 
 
 def _eudc_hybrid(lam: float) -> float:
