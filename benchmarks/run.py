@@ -37,7 +37,7 @@ from hybrid_hev.layout import N_DYNAMIC
 FASTSIM_VEHICLES = {"ice": "2012_Ford_Fusion.yaml", "hybrid": "2021_Hyundai_Sonata_Hybrid_Blue_thrml.yaml"}
 FASTSIM_CYCLES = ("udds", "hwfet")
 SCALING_FACTORS = (1, 2, 4, 8)
-THROUGHPUT_RUNS = 8          # eudc hybrid runs per worker count
+THROUGHPUT_RUNS = 16         # eudc hybrid runs per worker count
 THROUGHPUT_WORKERS = (1, 2)
 COLD_START_ARGS = ("run", "eudc", "--lambda", "2.6", "--quiet")
 

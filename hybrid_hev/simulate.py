@@ -142,6 +142,9 @@ class Simulation:
         self._dxdt = np.zeros(N_STATE)
         self._sig = np.zeros(16)
         self._aux = np.zeros(16)
+        # output rows of one integration stretch, copied into the trace after each (allocated once)
+        self._buf_t = np.empty(_BUFFER_ROWS)
+        self._buf_x = np.empty((_BUFFER_ROWS, N_STATE))
         self._atol = options.atol * _ATOL_SCALE
 
     # --- model access at events -------------------------------------------------------------
@@ -269,8 +272,7 @@ class Simulation:
         edges = [e for _, e in candidates]
         g_index, g_sign, g_thr, g_nterm = _guard_arrays(self.p, self.q, self.d, edges)
         o = self.options
-        buf_t = np.empty(_BUFFER_ROWS)
-        buf_x = np.empty((_BUFFER_ROWS, N_STATE))
+        buf_t, buf_x = self._buf_t, self._buf_x
         wall = _time.perf_counter()
         if o.backend == "fast":
             status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = powertrain.advance(
