@@ -14,7 +14,6 @@ run: on a shared machine absolute times drift with the load (reported as the loa
 from __future__ import annotations
 
 import argparse
-import concurrent.futures
 import json
 import os
 import platform
@@ -33,6 +32,13 @@ import numpy as np
 import hybrid_hev as hh
 from hybrid_hev.export import write_text_atomic
 from hybrid_hev.layout import N_DYNAMIC
+from hybrid_hev.study import (
+    ProcessExecutor,
+    Sweep,
+    cartesian_points,
+    parse_axis,
+    run_sweep,
+)
 
 FASTSIM_VEHICLES = {"ice": "2012_Ford_Fusion.yaml", "hybrid": "2021_Hyundai_Sonata_Hybrid_Blue_thrml.yaml"}
 FASTSIM_CYCLES = ("udds", "hwfet")
@@ -287,26 +293,32 @@ def print_scaling(rows: list[dict]) -> None:
               f"{r['peak_allocated_mb']:13.1f} {r['rss_growth_mb']:13.1f}")
 
 
-def _eudc_hybrid(lam: float) -> float:
-    return hh.simulate("eudc", strategy="hybrid", ecms_lambda=lam).fuel_kg
+def _eudc_sweep(n: int, first_torque_nm: float) -> Sweep:
+    """``n`` distinct eudc hybrid runs (clutch capacities 1 N m apart) at a fixed lambda."""
+    axis = parse_axis(f"clutch.hybrid.max_torque_nm={','.join(str(first_torque_nm + k) for k in range(n))}")
+    return Sweep((hh.load_cycle("eudc"),), tuple(cartesian_points([axis])), ("hybrid",),
+                 ecms_lambda=bench_memory.ECMS_LAMBDA)
 
 
 def bench_throughput() -> list[dict]:
-    """THROUGHPUT_RUNS eudc hybrid runs on a pool of 1 and of 2 processes (each worker warmed first)."""
-    lam = hh.calibrate_lambda(hh.load_vehicle(), hh.load_cycle("eudc")).ecms_lambda
+    """A sweep of THROUGHPUT_RUNS eudc hybrid runs on a process pool of 1 and of 2 workers (no store),
+    after a warm-up sweep that starts every worker and loads the compiled code."""
     rows = []
     for workers in THROUGHPUT_WORKERS:
-        with concurrent.futures.ProcessPoolExecutor(workers) as pool:
-            list(pool.map(_eudc_hybrid, [lam] * workers))  # every worker loads the compiled code
+        with ProcessExecutor(workers) as pool:
+            run_sweep(_eudc_sweep(workers, 150.0), pool)
             t0 = time.perf_counter()
-            list(pool.map(_eudc_hybrid, [lam] * THROUGHPUT_RUNS))
+            outcome = run_sweep(_eudc_sweep(THROUGHPUT_RUNS, 160.0), pool)
             wall = time.perf_counter() - t0
+        failed = [r["error"] for r in outcome.records if r["error"] is not None]
+        if failed:
+            raise RuntimeError(f"a sweep run failed: {failed[0]}")
         rows.append({"workers": workers, "runs": THROUGHPUT_RUNS, "wall_s": wall, "runs_per_s": THROUGHPUT_RUNS / wall})
     return rows
 
 
 def print_throughput(rows: list[dict]) -> None:
-    print("\nThroughput: eudc hybrid runs on a process pool")
+    print("\nSweep throughput: eudc hybrid runs on a process pool (hybrid_hev.study)")
     for r in rows:
         print(f"  {r['workers']} process(es): {r['runs']} runs in {r['wall_s']:.2f} s, {r['runs_per_s']:.2f} runs/s")
 

@@ -59,7 +59,8 @@ class SerialExecutor(Executor):
 class ProcessExecutor(Executor):
     """A pool of ``workers`` local processes (default: one per core), started by spawning.
 
-    Each new worker compiles the integrator on its first run (a few seconds).
+    Each new worker loads the compiled code from the on-disk cache on its first run (it compiles it,
+    a few seconds, only when the cache is empty).
     """
 
     name = "processes"
