@@ -9,9 +9,10 @@ refreshed after a rejected step, every ``jac_every`` steps and at every call. Th
 W-method: its order does not depend on J being exact. Remaining states are quadratures (integrals of
 power): they take the same stages explicitly and stay outside error control.
 
-``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)``. A guard
-is a conjunction of terms ``sign * (sig[index] - threshold)``; its value is their minimum and its edge
-fires when it becomes positive. Guarantees:
+``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)``. It is
+inlined into a compiled caller, so that a caller naming the flow as a global (``powertrain.advance``)
+can be cached on disk. A guard is a conjunction of terms ``sign * (sig[index] - threshold)``; its value
+is their minimum and its edge fires when it becomes positive. Guarantees:
 
 - every step ends exactly at the next breakpoint (a kink of the flow), so no kink is stepped over;
 - guards are checked on the dense output at least every ``guard_dt`` seconds and at every step end:
