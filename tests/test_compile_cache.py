@@ -5,6 +5,8 @@ other code keeps numba's own locators."""
 import importlib.util
 import os
 import shutil
+import subprocess
+import sys
 
 import numba as nb
 from numba.core import caching
@@ -12,6 +14,30 @@ from numba.core import caching
 import hybrid_hev.compile_cache as cc
 from hybrid_hev.integrate import powertrain
 from hybrid_hev.model import evaluate
+
+
+# a new process: one simulation, then the cache misses and hits of the two entry points it called
+_PROBE = """
+import hybrid_hev as hh
+from hybrid_hev.integrate import powertrain
+from hybrid_hev.model import evaluate
+hh.simulate("eudc", strategy="ice")
+stats = [evaluate.stats, powertrain.advance.stats]
+print(sum(sum(s.cache_misses.values()) for s in stats), *[sum(s.cache_hits.values()) for s in stats])
+"""
+
+
+def _probe() -> list[int]:
+    out = subprocess.run([sys.executable, "-c", _PROBE], check=True, capture_output=True, text=True).stdout
+    return [int(v) for v in out.split()[-3:]]
+
+
+def test_a_new_process_loads_the_flow_and_the_integrator_from_the_cache():
+    """The first probe fills the cache if it is empty; the second compiles nothing. A parameter or
+    table type made anew in every process (a namedtuple class built at run time) fails this."""
+    _probe()
+    misses, flow_hits, integrator_hits = _probe()
+    assert (misses, flow_hits, integrator_hits) == (0, 1, 1)
 
 
 def _copy_of_package(tmp_path):
