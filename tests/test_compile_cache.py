@@ -15,7 +15,6 @@ import hybrid_hev.compile_cache as cc
 from hybrid_hev.integrate import powertrain
 from hybrid_hev.model import evaluate
 
-
 # a new process: one simulation, then the cache misses and hits of the two entry points it called
 _PROBE = """
 import hybrid_hev as hh
