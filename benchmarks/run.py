@@ -94,7 +94,7 @@ print(json.dumps({"import_s": t1 - t0, "first_run_s": t2 - t1, "warm_run_s": t3 
 
 
 def _first_run(env: dict) -> dict:
-    out = subprocess.run([sys.executable, "-c", _FIRST_RUN], env=env, check=True, capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-P", "-c", _FIRST_RUN], env=env, check=True, capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

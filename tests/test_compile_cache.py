@@ -27,7 +27,8 @@ print(sum(sum(s.cache_misses.values()) for s in stats), *[sum(s.cache_hits.value
 
 
 def _probe() -> list[int]:
-    out = subprocess.run([sys.executable, "-c", _PROBE], check=True, capture_output=True, text=True).stdout
+    # -P: the installed package, not the source tree (whose modes/ and cycles/ only the installer maps)
+    out = subprocess.run([sys.executable, "-P", "-c", _PROBE], check=True, capture_output=True, text=True).stdout
     return [int(v) for v in out.split()[-3:]]
 
 
