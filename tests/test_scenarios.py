@@ -42,6 +42,10 @@ WEAK_CLUTCH = {"clutch.hybrid.max_torque_nm": 50.0}
 # a long torque interruption leaves the input shaft spinning down in neutral
 LONG_SHIFT = {"gearbox.shift_time_s": 4.0}
 UPHILL = ((0, 0.05), (60, 0.05))
+# an uphill grade after the cruise at 140 km/h keeps traction through the deceleration to 110 km/h
+UPHILL_DECELERATION = ((0, 0.0), (65, 0.0), (68, 0.03), (110, 0.03))
+# a steeper uphill from the end of the cruise at 75 km/h keeps traction through the deceleration to 40 km/h
+UPHILL_STEEPER = ((0, 0.05), (30, 0.05), (31, 0.08), (60, 0.08))
 
 
 @dataclass(frozen=True)
@@ -115,17 +119,17 @@ SCENARIOS = [
              ((0, 0), (2, 0), (40, 100), (60, 140), (70, 140), (85, 110), (110, 110)),
              (pt("charging/locked", "ice/locked", "above ICE-only speed"),
               pt("ice/locked", "charging/locked", "below ICE-only speed, SOC low")),
-             {"battery.initial_soc": 0.2}),
+             {"battery.initial_soc": 0.2}, UPHILL_DECELERATION),
     Scenario("electric_above_ice_only_speed_downhill_then_ice_to_electric_soc_high", "hybrid",
              ((0, 0), (2, 0), (40, 100), (60, 140), (70, 140), (85, 110), (110, 110)),
              (pt("electric/open", "ice/open", "above ICE-only speed"),
               pt("ice/locked", "electric/open", "below ICE-only speed, SOC high")),
-             {"battery.initial_soc": 0.9}, ((0, -0.06), (60, -0.06), (65, 0.0), (110, 0.0))),
+             {"battery.initial_soc": 0.9}, ((0, -0.06), (60, -0.06), (65, 0.0), (66, 0.0), (68, 0.03), (110, 0.03))),
     Scenario("ice_below_ice_only_speed_to_hybrid", "hybrid",
              ((0, 0), (2, 0), (40, 100), (60, 140), (70, 140), (85, 110), (110, 110)),
              (pt("hybrid/locked", "ice/locked", "above ICE-only speed"),
               pt("ice/locked", "hybrid/locked", "below ICE-only speed")),
-             {"battery.initial_soc": 0.45}),
+             {"battery.initial_soc": 0.45}, UPHILL_DECELERATION),
     Scenario("hybrid_sync_timeout_and_pedals_released_from_hybrid_locked", "hybrid",
              ((0, 0), (2, 0), (12, 40), (20, 60), (40, 60), (60, 45), (70, 60), (85, 60), (110, 0), (115, 0)),
              (pt("hybrid/open", "hybrid/slipping", "engage by slipping (sync timeout)"),
@@ -187,19 +191,19 @@ SCENARIOS = [
     Scenario("ice_open_below_ice_only_speed_soc_low", "hybrid",
              ((0, 0), (2, 0), (25, 75), (30, 75), (45, 40), (50, 40)),
              (pt("ice/open", "charging/open", "below ICE-only speed, SOC low"),),
-             {"battery.initial_soc": 0.25, "supervisor.ice_only_speed_kmh": 53.0, **SLOW_ENGINE, "clutch.actuation.sync_timeout_s": 20.0}, UPHILL),
+             {"battery.initial_soc": 0.25, "supervisor.ice_only_speed_kmh": 53.0, **SLOW_ENGINE, "clutch.actuation.sync_timeout_s": 20.0}, UPHILL_STEEPER),
     Scenario("ice_slipping_below_ice_only_speed_to_hybrid", "hybrid",
              ((0, 0), (2, 0), (25, 75), (30, 75), (45, 40), (50, 40)),
              (pt("ice/slipping", "hybrid/slipping", "below ICE-only speed"),),
-             {"battery.initial_soc": 0.45, **WEAK_CLUTCH, "supervisor.ice_only_speed_kmh": 53.0}, UPHILL),
+             {"battery.initial_soc": 0.45, **WEAK_CLUTCH, "supervisor.ice_only_speed_kmh": 53.0}, UPHILL_STEEPER),
     Scenario("ice_slipping_below_ice_only_speed_soc_low", "hybrid",
              ((0, 0), (2, 0), (25, 75), (30, 75), (45, 40), (50, 40)),
              (pt("ice/slipping", "charging/slipping", "below ICE-only speed, SOC low"),),
-             {"battery.initial_soc": 0.25, **WEAK_CLUTCH, "supervisor.ice_only_speed_kmh": 53.0}, UPHILL),
+             {"battery.initial_soc": 0.25, **WEAK_CLUTCH, "supervisor.ice_only_speed_kmh": 53.0}, UPHILL_STEEPER),
     Scenario("ice_slipping_below_ice_only_speed_soc_high", "hybrid",
              ((0, 0), (2, 0), (25, 75), (30, 75), (45, 40), (50, 40)),
              (pt("ice/slipping", "electric/open", "below ICE-only speed, SOC high"),),
-             {"battery.initial_soc": 0.6, **WEAK_CLUTCH, "supervisor.ice_only_speed_kmh": 53.0}, UPHILL),
+             {"battery.initial_soc": 0.6, **WEAK_CLUTCH, "supervisor.ice_only_speed_kmh": 53.0}, UPHILL_STEEPER),
     Scenario("hybrid_open_soc_low", "hybrid",
              ((0, 0), (2, 0), (12, 40), (40, 40), (50, 0), (55, 0)),
              (pt("hybrid/open", "charging/open", "SOC low"),),
