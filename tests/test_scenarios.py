@@ -41,6 +41,7 @@ SLOW_ENGINE = {"engine.speed_control_kp_nm_s": 0.05, "engine.speed_control_ki_nm
 WEAK_CLUTCH = {"clutch.hybrid.max_torque_nm": 50.0}
 # a long torque interruption leaves the input shaft spinning down in neutral
 LONG_SHIFT = {"gearbox.shift_time_s": 4.0}
+LONGER_SHIFT = {"gearbox.shift_time_s": 8.0}
 UPHILL = ((0, 0.05), (60, 0.05))
 # an uphill grade after the cruise at 140 km/h keeps traction through the deceleration to 110 km/h
 UPHILL_DECELERATION = ((0, 0.0), (65, 0.0), (68, 0.03), (110, 0.03))
@@ -236,7 +237,7 @@ SCENARIOS = [
              (pt("ice/open", "electric/open", "input shaft too slow for the ICE"),),
              {"battery.initial_soc": 0.45, "supervisor.ice_only_speed_kmh": 12.0,
               "gearbox.upshift_kmh": [0.0, 10.0, 15.0, 70.0, 100.0],
-              "gearbox.downshift_kmh": [0.0, 2.0, 12.0, 50.0, 80.0], **LONG_SHIFT}),
+              "gearbox.downshift_kmh": [0.0, 2.0, 12.0, 50.0, 80.0], **LONGER_SHIFT}),
     # ---------------------------------------------------------------- electric
     Scenario("electric_all_gears_braking_coasting_and_stops", "electric",
              ((0, 0), (2, 0), (30, 110), (40, 110), (60, 60), (70, 60), (75, 0), (80, 0), (90, 30), (100, 30),
@@ -253,7 +254,9 @@ SCENARIOS = [
              ((0, 0), (10, 0), (20, 40), (40, 40), (50, 0), (56, 0), (64, 40), (68, 40), (74, 0), (80, 0)),
              (pt("electric/open", "standstill/open", "car stopped"),
               pt("braking/open", "standstill/open", "car stopped")),
-             {"battery.initial_soc": 0.9}, ((0, 0.0), (56, 0.0), (57, -0.06), (80, -0.06))),
+             {"battery.initial_soc": 0.9},
+             # a slight uphill at the first stop: the car needs traction until it stops
+             ((0, 0.0), (44, 0.0), (46, 0.02), (53, 0.02), (54, 0.0), (56, 0.0), (57, -0.06), (80, -0.06))),
     # ---------------------------------------------------------------- ice
     Scenario("ice_all_gears_launch_shifts_and_anti_stall", "ice",
              ((0, 0), (3, 0), (40, 100), (60, 140), (80, 140), (100, 100), (115, 0), (120, 0)),
