@@ -47,6 +47,8 @@ UPHILL = ((0, 0.05), (60, 0.05))
 UPHILL_DECELERATION = ((0, 0.0), (65, 0.0), (68, 0.03), (110, 0.03))
 # a steeper uphill from the end of the cruise at 75 km/h keeps traction through the deceleration to 40 km/h
 UPHILL_STEEPER = ((0, 0.05), (30, 0.05), (31, 0.08), (60, 0.08))
+# a slight uphill from the start of the deceleration at 40 s: the demand hovers near zero as it begins
+UPHILL_AT_40_S = ((0, 0.0), (38, 0.0), (39, 0.015), (62, 0.015))
 
 
 @dataclass(frozen=True)
@@ -110,7 +112,8 @@ SCENARIOS = [
               pt("coasting/open", "ice/open", "accelerator, above ICE-only speed"),
               pt("ice/open", "ice/locked", "lock-up at matched speeds"),
               pt("hybrid/locked", "hybrid/slipping", "break-away")),
-             {"battery.initial_soc": 0.48}),
+             # a gentle uphill in the deceleration from 140 km/h: the demand hovers near zero
+             {"battery.initial_soc": 0.48}, ((0, 0.0), (75, 0.0), (76, 0.025), (90, 0.025), (91, 0.0), (110, 0.0))),
     Scenario("braking_car_stopped_on_downhill", "hybrid",
              ((0, 0), (2, 0), (12, 50), (20, 50), (26, 0), (35, 0)),
              (pt("braking/open", "standstill/open", "car stopped"),
@@ -161,13 +164,13 @@ SCENARIOS = [
              (pt("charging/open", "ice/open", "above ICE-only speed"),
               pt("ice/open", "coasting/open", "pedals released"),
               pt("standstill_charging/open", "electric/open", "launch (always by the EM)")),
-             {"battery.initial_soc": 0.25, "supervisor.ice_only_speed_kmh": 75.0, **SLOW_ENGINE, "clutch.actuation.sync_timeout_s": 20.0}),
+             {"battery.initial_soc": 0.25, "supervisor.ice_only_speed_kmh": 75.0, **SLOW_ENGINE, "clutch.actuation.sync_timeout_s": 20.0}, UPHILL_AT_40_S),
     Scenario("hybrid_charges_above_soc_high_weak_clutch", "hybrid",
              ((0, 0), (2, 0), (12, 40), (40, 40), (50, 0), (55, 0)),
              (pt("hybrid/locked", "electric/open", "SOC above soc_high"),
               pt("hybrid/open", "coasting/open", "pedals released"),
               pt("hybrid/slipping", "electric/open", "SOC above soc_high")),
-             {"battery.initial_soc": 0.49, "supervisor.ecms_lambda": 6.0, "battery.capacity_as": 1200.0, **WEAK_CLUTCH}),
+             {"battery.initial_soc": 0.49, "supervisor.ecms_lambda": 6.0, "battery.capacity_as": 1200.0, **WEAK_CLUTCH}, UPHILL_AT_40_S),
     Scenario("charging_slow_engine_slips_then_pedals_released", "hybrid",
              ((0, 0), (2, 0), (8, 30), (9, 30), (20, 0), (25, 0)),
              (pt("charging/open", "charging/slipping", "engage by slipping (sync timeout)"),
