@@ -202,7 +202,7 @@ def test_sticking_slip_below_the_decouple_speed_locks():
     second reversal within the stiction window locks the clutch."""
     cycle = DriveCycle("hard launch", [0.0, 1.0, 3.8, 10.8, 13.8], [0.0, 0.0, 7.0, 0.0, 0.0], [0.0] * 5,
                        "synthetic", ())
-    vehicle = hh.load_vehicle().replace(**{"vehicle.mass_kg": 1570.3125, "vehicle.rolling_resistance": 0.00875})
+    vehicle = hh.load_vehicle().replace(**{"vehicle.mass_kg": 1570.3125, "vehicle.rolling_resistance": 0.0075})
     r = _run(cycle, vehicle, "ice")
     labels = [e.label for e in r.events]
     assert "lock-up (sticking above idle)" in labels

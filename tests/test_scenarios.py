@@ -288,7 +288,7 @@ SCENARIOS = [
              ((0, 0), (1, 0), (3.8, 25.2), (10.8, 0), (13.8, 0)),
              (pt("ice/slipping", "ice/slipping", "slip reversal (engine held above idle)"),
               pt("ice/slipping", "ice/locked", "lock-up (sticking above idle)")),
-             {"vehicle.mass_kg": 1570.3125, "vehicle.rolling_resistance": 0.00875}),
+             {"vehicle.mass_kg": 1570.3125, "vehicle.rolling_resistance": 0.0075}),
 ]
 
 
