@@ -196,13 +196,14 @@ def test_engine_start_is_logged_after_the_transition_that_starts_it():
 
 
 def test_sticking_slip_below_the_decouple_speed_locks():
-    """Regression (found by test_conventional_car_invariants): a heavier car launched hard; in gear 2
+    """Regression (found by test_conventional_car_invariants in a heavier car; with the bundled spin
+    losses reproduced by the bundled mass, rolling resistance 0.0115 and a launch to 8 m/s): in gear 2
     the engine, held above idle by slipping, met a slip that friction drove back to zero from both
     sides below the decouple speed. The slip reversed every 30-60 us until ChatteringError; now the
     second reversal within the stiction window locks the clutch."""
-    cycle = DriveCycle("hard launch", [0.0, 1.0, 3.8, 10.8, 13.8], [0.0, 0.0, 7.0, 0.0, 0.0], [0.0] * 5,
+    cycle = DriveCycle("hard launch", [0.0, 1.0, 3.8, 10.8, 13.8], [0.0, 0.0, 8.0, 0.0, 0.0], [0.0] * 5,
                        "synthetic", ())
-    vehicle = hh.load_vehicle().replace(**{"vehicle.mass_kg": 1570.3125, "vehicle.rolling_resistance": 0.0075})
+    vehicle = hh.load_vehicle().replace(**{"vehicle.mass_kg": 1500.0, "vehicle.rolling_resistance": 0.0115})
     r = _run(cycle, vehicle, "ice")
     labels = [e.label for e in r.events]
     assert "lock-up (sticking above idle)" in labels

@@ -282,13 +282,13 @@ SCENARIOS = [
              ((0, 0), (2, 0), (10, 8), (20, 8), (24, 0), (40, 0)),
              (pt("ice/slipping", "ice/open", "release (anti-stall)"),),
              {}, ((0, 0.05), (40, 0.05))),
-    # a heavier car launched hard: in gear 2 the engine is held above idle by slipping, and the slip
+    # a car with more rolling resistance launched hard: in gear 2 the engine is held above idle by slipping, and the slip
     # sticks (friction drives it back to zero from both sides) below the decouple speed
     Scenario("ice_sticking_slip_locks_above_idle", "ice",
-             ((0, 0), (1, 0), (3.8, 25.2), (10.8, 0), (13.8, 0)),
+             ((0, 0), (1, 0), (3.8, 28.8), (10.8, 0), (13.8, 0)),
              (pt("ice/slipping", "ice/slipping", "slip reversal (engine held above idle)"),
               pt("ice/slipping", "ice/locked", "lock-up (sticking above idle)")),
-             {"vehicle.mass_kg": 1570.3125, "vehicle.rolling_resistance": 0.0075}),
+             {"vehicle.mass_kg": 1500.0, "vehicle.rolling_resistance": 0.0115}),
 ]
 
 
