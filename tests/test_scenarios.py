@@ -40,8 +40,9 @@ SLOW_ENGINE = {"engine.speed_control_kp_nm_s": 0.05, "engine.speed_control_ki_nm
 # a clutch weaker than the engine (thesis T2.1 HEV: 200 N m) breaks away and slips under load
 WEAK_CLUTCH = {"clutch.hybrid.max_torque_nm": 50.0}
 # a long torque interruption leaves the input shaft spinning down in neutral
-LONG_SHIFT = {"gearbox.shift_time_s": 4.0}
-LONGER_SHIFT = {"gearbox.shift_time_s": 8.0}
+LONG_SHIFT = {"gearbox.shift_time_s": 8.0}
+# an early 1->2 shift starts the spin-down of the input shaft close to the speed the ICE needs
+EARLY_SHIFT_TO_2 = {"gearbox.upshift_kmh": [0.0, 8.0, 40.0, 70.0, 100.0]}
 UPHILL = ((0, 0.05), (60, 0.05))
 # an uphill grade after the cruise at 140 km/h keeps traction through the deceleration to 110 km/h
 UPHILL_DECELERATION = ((0, 0.0), (65, 0.0), (68, 0.03), (110, 0.03))
@@ -215,11 +216,11 @@ SCENARIOS = [
     Scenario("hybrid_open_input_shaft_too_slow_during_a_long_shift", "hybrid",
              ((0, 0), (2, 0), (13, 45), (14, 45), (30, 0), (35, 0)),
              (pt("hybrid/open", "electric/open", "input shaft too slow for the ICE"),),
-             {"battery.initial_soc": 0.45, **LONG_SHIFT}),
+             {"battery.initial_soc": 0.45, **EARLY_SHIFT_TO_2, **LONG_SHIFT}),
     Scenario("charging_open_input_shaft_too_slow_during_a_long_shift", "hybrid",
              ((0, 0), (2, 0), (13, 45), (14, 45), (30, 0), (35, 0)),
              (pt("charging/open", "electric/open", "input shaft too slow for the ICE"),),
-             {"battery.initial_soc": 0.25, **LONG_SHIFT}),
+             {"battery.initial_soc": 0.25, **EARLY_SHIFT_TO_2, **LONG_SHIFT}),
     Scenario("standstill_charging_weak_clutch_breaks_away", "hybrid",
              ((0, 0), (40, 0)),
              (pt("standstill_charging/locked", "standstill_charging/slipping", "break-away"),),
@@ -240,7 +241,7 @@ SCENARIOS = [
              (pt("ice/open", "electric/open", "input shaft too slow for the ICE"),),
              {"battery.initial_soc": 0.45, "supervisor.ice_only_speed_kmh": 12.0,
               "gearbox.upshift_kmh": [0.0, 10.0, 15.0, 70.0, 100.0],
-              "gearbox.downshift_kmh": [0.0, 2.0, 12.0, 50.0, 80.0], **LONGER_SHIFT}),
+              "gearbox.downshift_kmh": [0.0, 2.0, 12.0, 50.0, 80.0], **LONG_SHIFT}),
     # ---------------------------------------------------------------- electric
     Scenario("electric_all_gears_braking_coasting_and_stops", "electric",
              ((0, 0), (2, 0), (30, 110), (40, 110), (60, 60), (70, 60), (75, 0), (80, 0), (90, 30), (100, 30),
