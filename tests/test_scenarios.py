@@ -188,7 +188,7 @@ SCENARIOS = [
              ((0, 0), (2, 0), (25, 75), (30, 75), (45, 40), (50, 40)),
              (pt("ice/open", "electric/open", "below ICE-only speed, SOC high"),
               pt("ice/open", "hybrid/open", "below ICE-only speed")),
-             {"battery.initial_soc": 0.6, "supervisor.ice_only_speed_kmh": 53.0, **SLOW_ENGINE, "clutch.actuation.sync_timeout_s": 20.0}, UPHILL),
+             {"battery.initial_soc": 0.59, "supervisor.ice_only_speed_kmh": 53.0, **SLOW_ENGINE, "clutch.actuation.sync_timeout_s": 20.0}, UPHILL_STEEPER),
     Scenario("charging_open_pedals_released", "hybrid",
              ((0, 0), (2, 0), (8, 30), (9, 30), (20, 0), (25, 0)),
              (pt("charging/open", "coasting/open", "pedals released"),),
