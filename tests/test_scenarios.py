@@ -140,23 +140,19 @@ SCENARIOS = [
              (pt("hybrid/open", "hybrid/slipping", "engage by slipping (sync timeout)"),
               pt("hybrid/locked", "coasting/open", "pedals released")),
              {"battery.initial_soc": 0.45, "clutch.actuation.sync_timeout_s": 0.05}),
-    Scenario("ice_at_low_ice_only_speed_slips_and_hands_over_to_the_em", "hybrid",
+    Scenario("ice_at_low_ice_only_speed_shifts_and_slips", "hybrid",
              ((0, 0), (2, 0), (25, 75), (30, 75), (45, 40), (50, 40)),
              (pt("hybrid/locked", "electric/open", "input shaft too slow for the ICE"),
               pt("hybrid/open", "ice/open", "above ICE-only speed"),
-              pt("hybrid/slipping", "ice/slipping", "above ICE-only speed"),
-              pt("ice/locked", "electric/open", "input shaft too slow for the ICE"),
               pt("ice/locked", "ice/open", "release for shift"),
               pt("ice/locked", "ice/slipping", "break-away"),
               pt("ice/open", "ice/open", "arm speed matching"),
               pt("ice/open", "ice/slipping", "engage by slipping (launch)"),
-              pt("ice/slipping", "electric/open", "input shaft too slow for the ICE"),
               pt("ice/slipping", "ice/locked", "lock-up")),
              {"battery.initial_soc": 0.45, "supervisor.ice_only_speed_kmh": 30.0, **SLOW_ENGINE, "clutch.actuation.sync_timeout_s": 20.0}, UPHILL),
-    Scenario("weak_clutch_slip_reversals_in_charging_and_ice", "hybrid",
+    Scenario("weak_clutch_slips_from_charging_into_ice", "hybrid",
              ((0, 0), (2, 0), (20, 80), (40, 80), (60, 0), (62, 0)),
-             (pt("charging/slipping", "charging/slipping", "slip reversal (torque above T_fmax)"),
-              pt("charging/slipping", "ice/slipping", "above ICE-only speed"),
+             (pt("charging/slipping", "ice/slipping", "above ICE-only speed"),
               pt("ice/slipping", "ice/open", "release for shift"),
               pt("ice/slipping", "ice/slipping", "slip reversal (torque above T_fmax)")),
              {"battery.initial_soc": 0.25, **WEAK_CLUTCH, "supervisor.ice_only_speed_kmh": 60.0}),
@@ -221,10 +217,17 @@ SCENARIOS = [
              ((0, 0), (2, 0), (13, 45), (14, 45), (30, 0), (35, 0)),
              (pt("charging/open", "electric/open", "input shaft too slow for the ICE"),),
              {"battery.initial_soc": 0.25, **EARLY_SHIFT_TO_2, **LONG_SHIFT}),
-    Scenario("standstill_charging_weak_clutch_breaks_away", "hybrid",
-             ((0, 0), (40, 0)),
-             (pt("standstill_charging/locked", "standstill_charging/slipping", "break-away"),),
-             {"battery.initial_soc": 0.29, "supervisor.soc_high": 0.35, "battery.capacity_as": 1200.0, "clutch.hybrid.max_torque_nm": 15.0}),
+    Scenario("ice_input_shaft_too_slow_after_an_early_upshift", "hybrid",
+             ((0, 0), (2, 0), (8, 14), (20, 14), (25, 0), (27, 0)),
+             (pt("ice/locked", "electric/open", "input shaft too slow for the ICE"),
+              pt("ice/slipping", "electric/open", "input shaft too slow for the ICE")),
+             {"battery.initial_soc": 0.45, "supervisor.ice_only_speed_kmh": 10.5,
+              "gearbox.upshift_kmh": [0.0, 12.0, 40.0, 70.0, 100.0]}),
+    Scenario("hybrid_car_stopped_in_electric_mode", "hybrid",
+             ((0, 0), (10, 0), (20, 40), (40, 40), (50, 0), (56, 0), (64, 40), (68, 40), (74, 0), (80, 0)),
+             (pt("electric/open", "standstill/open", "car stopped"),),
+             {"battery.initial_soc": 0.9},
+             ((0, 0.0), (44, 0.0), (46, 0.02), (53, 0.02), (54, 0.0), (56, 0.0), (57, -0.06), (80, -0.06))),
     Scenario("hybrid_slipping_pedals_released", "hybrid",
              ((0, 0), (2, 0), (8, 30), (9, 30), (20, 0), (25, 0)),
              (pt("hybrid/slipping", "coasting/open", "pedals released"),),
@@ -310,11 +313,14 @@ def test_scenario_takes_its_edges(runs, scenario):
 # stops reaching its edge, fails the build). Each is reachable in principle but needs a timing no scenario
 # has found yet: the engine crossing the input-shaft speed while the shaft turns between the decouple and
 # couple speeds (lock-up as speeds cross), SOC crossing a threshold within a slip phase, a slip reversal
-# with the lock torque above T_fmax although the torque split keeps the engine's share below it, a slip
+# with the lock torque above T_fmax or a break-away in standstill charging although the torque split keeps
+# the engine's share below T_fmax (with the realistic spin losses no weak-clutch case found one yet), a slip
 # that sticks below the decouple speed while the engine is held above idle (taken by the conventional
 # car's scenario above), and, in the conventional car, the car stopping while the clutch slips or is
 # locked with the demand between traction_off and 0.
 NEVER_TAKEN_HYBRID = {
+    'powertrain: charging/slipping -> charging/slipping [slip reversal (torque above T_fmax)]',
+    'powertrain: standstill_charging/locked -> standstill_charging/slipping [break-away]',
     'powertrain: hybrid/slipping -> charging/slipping [SOC low]',
     'powertrain: charging/slipping -> electric/open [charged above soc_high]',
     'powertrain: ice/open -> ice/locked [lock-up as speeds cross]',
