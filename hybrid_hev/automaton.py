@@ -119,12 +119,12 @@ class Edge:
 
 
 def _implied(conditions: tuple[Condition, ...]) -> set[Condition]:
-    closure, todo = set(), list(conditions)
-    while todo:
-        c = todo.pop()
+    closure, pending = set(), list(conditions)
+    while pending:
+        c = pending.pop()
         if c not in closure:
             closure.add(c)
-            todo.extend(c.implies)
+            pending.extend(c.implies)
     return closure
 
 

@@ -86,20 +86,20 @@ def run_sweep(sweep: Sweep, executor: Executor | None = None, store: RunStore | 
     executor = executor or SerialExecutor()
     specs = sweep.runs()
     records: dict[str, dict] = {}
-    todo = []
+    missing = []
     for spec in specs:
         stored = store.get(spec.key) if store is not None else None
         if stored is None:
-            todo.append(spec)
+            missing.append(spec)
         else:
             records[spec.key] = stored
             if on_record:
                 on_record(stored, True)
-    for _, record in executor.map_unordered(execute, todo):
+    for _, record in executor.map_unordered(execute, missing):
         records[record["key"]] = record
         if store is not None:
             store.add(record)
         if on_record:
             on_record(record, False)
-    return SweepOutcome([records[spec.key] for spec in specs], sweep.parameters, computed=len(todo),
-                        reused=len(specs) - len(todo), executor=executor.name)
+    return SweepOutcome([records[spec.key] for spec in specs], sweep.parameters, computed=len(missing),
+                        reused=len(specs) - len(missing), executor=executor.name)
