@@ -10,9 +10,11 @@ def main() -> None:
           "| fuel [L/100 km] (thesis) | wall time [s] (thesis) | speed RMS / max error [km/h] | SOC end |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     hh.simulate("eudc", strategy="ice")  # compile once, so that wall times are warm
+    results = {(cycle, strategy): hh.simulate(cycle, strategy=strategy)
+               for cycle, strategies in thesis_results().items() for strategy in strategies}
     for cycle, strategies in thesis_results().items():
         for strategy, ref in strategies.items():
-            r = hh.simulate(cycle, strategy=strategy)
+            r = results[cycle, strategy]
             closed = r.clutch_slip_time_pct + r.clutch_locked_time_pct
             print(f"| {cycle} | {strategy} | {closed:.2f} ({ref['clutch_closed_pct']}) "
                   f"| {r.clutch_couplings} ({ref['clutch_couplings']}) "
@@ -20,6 +22,17 @@ def main() -> None:
                   f"| {r.fuel_l_per_100km:.2f} ({ref['fuel_l_per_100km']}) "
                   f"| {r.wall_time_s:.3f} ({ref['calculation_time_s']:.0f}) "
                   f"| {r.speed_rmse_kmh:.2f} / {r.speed_max_error_kmh:.2f} | {r.soc_final:.3f} |")
+    print()
+    print("| cycle | strategy | CO [g/km] (thesis) | HC [g/km] (thesis) | NOx [g/km] (thesis) "
+          "| before catalyst CO / HC / NOx [g/km] |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for cycle, strategies in thesis_results().items():
+        for strategy, ref in strategies.items():
+            r = results[cycle, strategy]
+            after, before = r.emissions_g_per_km, r.emissions_before_cat_g_per_km
+            cells = " | ".join(f"{after[k]:.3f} ({ref[f'{k}_g_per_km']})" for k in ("co", "hc", "nox"))
+            print(f"| {cycle} | {strategy} | {cells} "
+                  f"| {before['co']:.2f} / {before['hc']:.2f} / {before['nox']:.2f} |")
 
 
 if __name__ == "__main__":

@@ -33,7 +33,9 @@ class Comparison:
         return {"clutch_closed_pct": r.clutch_slip_time_pct + r.clutch_locked_time_pct,
                 "clutch_couplings": r.clutch_couplings, "clutch_dissipated_energy_j": r.clutch_dissipated_energy_j,
                 "fuel_l_per_100km": r.fuel_l_per_100km, "calculation_time_s": r.wall_time_s,
-                "duration_s": r.duration_s, "soc_drift": r.soc_final - r.soc_initial}
+                "duration_s": r.duration_s, "soc_drift": r.soc_final - r.soc_initial,
+                **{f"{k}_g_per_km": v for k, v in r.emissions_g_per_km.items()},
+                **{f"{k}_before_cat_g_per_km": v for k, v in r.emissions_before_cat_g_per_km.items()}}
 
     def to_dict(self) -> dict:
         reference = thesis_results()
@@ -60,6 +62,8 @@ _TABLES = (
     ("Table 3.4 fuel consumption [L/100 km]", "fuel_l_per_100km", "{:.2f}"),
     ("Table 3.7 calculation time [s]", "calculation_time_s", "{:.3f}"),
 )
+_EMISSION_TABLES = {"eudc": "Table 3.5 emissions of EUDC [g/km]", "ftp75": "Table 3.6 emissions of FTP75 [g/km]"}
+_SPECIES = (("CO", "co"), ("HC", "hc"), ("NOx", "nox"))
 
 
 def print_comparison(comparison: Comparison, console: Console | None = None) -> None:
@@ -79,6 +83,22 @@ def print_comparison(comparison: Comparison, console: Console | None = None) -> 
                 row.append(fmt.format(int(value) if fmt == "{:d}" else value))
                 ref = reference.get(cycle, {}).get(s, {}).get(key)
                 row.append("" if ref is None else fmt.format(int(ref) if fmt == "{:d}" else ref))
+            t.add_row(*row)
+        c.print(t)
+    for cycle in comparison.results:
+        t = Table(title=_EMISSION_TABLES.get(cycle, f"emissions of {cycle} [g/km]"), title_justify="left")
+        t.add_column("species")
+        for s in STRATEGY_PAIR:
+            t.add_column(f"{s}", justify="right")
+            t.add_column(f"{s} (thesis)", justify="right", style="dim")
+            t.add_column(f"{s} before catalyst", justify="right")
+        for label, key in _SPECIES:
+            row = [label]
+            for s in STRATEGY_PAIR:
+                m = comparison.metrics(cycle, s)
+                ref = reference.get(cycle, {}).get(s, {}).get(f"{key}_g_per_km")
+                row += [f"{m[f'{key}_g_per_km']:.3f}", "" if ref is None else f"{ref:.2f}",
+                        f"{m[f'{key}_before_cat_g_per_km']:.3f}"]
             t.add_row(*row)
         c.print(t)
     notes = Table(title="charge sustenance and cycle", title_justify="left")

@@ -17,25 +17,38 @@ X_I_EM = 8       # EM current [A]
 X_SOC = 9        # battery state of charge [-]
 X_Z_DRIVER = 10  # driver PI integral [m/s^2]
 X_Z_ENGINE = 11  # engine speed-controller integral [N m]
-N_DYNAMIC = 12
-# ... and quadratures (integrals of power, not error-controlled)
-X_FUEL = 12      # fuel burnt [kg]
-X_DISTANCE = 13  # distance travelled [m]
-X_E_SLIP = 14    # clutch slip dissipation, eq. 2.9-2.10 [J]
-X_E_BRAKE = 15   # friction-brake dissipation [J]
-X_E_RESIST = 16  # aerodynamic and rolling-resistance work [J]
-X_E_GRADE = 17   # potential energy gained on grades [J]
-X_E_DAMP = 18    # viscous losses: shafts, gearbox, bearings, rotor drag [J]
-X_E_EM_LOSS = 19  # EM copper loss [J]
-X_E_BAT_LOSS = 20  # battery internal-resistance loss [J]
-X_E_ECH = 21     # electrochemical energy drawn from the battery [J]
-X_E_ICE = 22     # engine brake work, integral of T_ICE * w_ICE [J]
-N_STATE = 23
+X_P_IM = 12      # intake manifold pressure [Pa]
+X_FILM = 13      # wall-wetting fuel film in the intake ports [kg]
+X_LAMBDA_DELAY = 14   # Pade state of the lambda sensor's transport delay [-]
+X_LAMBDA_SENSOR = 15  # lambda sensor reading [-]
+X_Z_LAMBDA = 16  # lambda controller integral (fuel trim) [-]
+N_DYNAMIC = 17
+# ... and quadratures (integrals of power and of mass flows, not error-controlled)
+X_FUEL = 17      # fuel injected, eq. 2.21 [kg]
+X_DISTANCE = 18  # distance travelled [m]
+X_E_SLIP = 19    # clutch slip dissipation, eq. 2.9-2.10 [J]
+X_E_BRAKE = 20   # friction-brake dissipation [J]
+X_E_RESIST = 21  # aerodynamic and rolling-resistance work [J]
+X_E_GRADE = 22   # potential energy gained on grades [J]
+X_E_DAMP = 23    # viscous losses: shafts, gearbox, bearings, rotor drag [J]
+X_E_EM_LOSS = 24  # EM copper loss [J]
+X_E_BAT_LOSS = 25  # battery internal-resistance loss [J]
+X_E_ECH = 26     # electrochemical energy drawn from the battery [J]
+X_E_ICE = 27     # engine brake work, integral of T_ICE * w_ICE [J]
+X_CO_ENGINE_OUT = 28   # CO before the catalyst [kg]
+X_NOX_ENGINE_OUT = 29  # NOx before the catalyst [kg]
+X_HC_ENGINE_OUT = 30   # HC before the catalyst [kg]
+X_CO_TAILPIPE = 31     # CO after the catalyst [kg]
+X_NOX_TAILPIPE = 32    # NOx after the catalyst [kg]
+X_HC_TAILPIPE = 33     # HC after the catalyst [kg]
+N_STATE = 34
 
 STATE_NAMES = ("w_e_rad_s", "w_in_rad_s", "w_t_rad_s", "w_f_rad_s", "w_w_rad_s", "phi_p_rad", "phi_d_rad",
-               "w_em_rad_s", "i_em_a", "soc", "z_driver_mps2", "z_engine_nm", "fuel_kg", "distance_m",
+               "w_em_rad_s", "i_em_a", "soc", "z_driver_mps2", "z_engine_nm", "p_im_pa", "fuel_film_kg",
+               "lambda_delay", "lambda_sensor", "z_lambda", "fuel_kg", "distance_m",
                "e_slip_j", "e_brake_j", "e_resist_j", "e_grade_j", "e_damp_j", "e_em_loss_j", "e_bat_loss_j",
-               "e_ech_j", "e_ice_j")
+               "e_ech_j", "e_ice_j", "co_engine_out_kg", "nox_engine_out_kg", "hc_engine_out_kg", "co_tailpipe_kg",
+               "nox_tailpipe_kg", "hc_tailpipe_kg")
 
 # Discrete state d (integers)
 D_MODE = 0          # powertrain mode, thesis Table 2.3 numbering (1..8)
@@ -90,10 +103,14 @@ A_I_BAT = 8       # battery current, discharge positive [A]
 A_THROTTLE = 9    # throttle [-]
 A_T_PROP = 10     # propeller-shaft torque [N m]
 A_T_DRIVE = 11    # drive-shaft torque [N m]
-A_FUEL_RATE = 12  # fuel mass flow [kg/s]
-N_AUX = 13
+A_FUEL_RATE = 12  # injected fuel mass flow [kg/s]
+A_AIR_FLOW = 13   # air mass flow into the cylinders [kg/s]
+A_LAMBDA = 14     # exhaust air/fuel equivalence ratio, eq. 2.23 [-]
+A_FIRING = 15     # share of firing cylinders (0 on fuel cut) [-]
+N_AUX = 16
 AUX_NAMES = ("t_ice_nm", "t_em_nm", "t_clutch_nm", "p_slip_w", "f_brake_n", "f_demand_n", "v_ref_mps", "u_em_v",
-             "i_bat_a", "throttle", "t_prop_nm", "t_drive_nm", "fuel_rate_kg_s")
+             "i_bat_a", "throttle", "t_prop_nm", "t_drive_nm", "fuel_rate_kg_s", "air_flow_kg_s", "lambda",
+             "firing_share")
 
 # Powertrain modes, numbered as in thesis Table 2.3
 MODE_STANDSTILL = 1

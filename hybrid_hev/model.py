@@ -15,20 +15,23 @@ import numba as nb
 
 from .control.driver import demanded_acceleration, integral_rate
 from .control.ecms import ecms_split
+from .control.ecu import available_torque, engine_unit
 from .control.engine_speed import speed_control_integral_rate, speed_control_torque
 from .control.torque_split import split_torque
-from .layout import (A_F_BRAKE, A_F_DEMAND, A_FUEL_RATE, A_I_BAT, A_P_SLIP, A_T_CLUTCH, A_T_DRIVE, A_T_EM, A_T_ICE,
-                     A_T_PROP, A_THROTTLE, A_U_EM, A_V_REF, CLUTCH_LOCKED, CLUTCH_SLIPPING, D_CLUTCH, D_EM_SYNC,
-                     D_GEAR, D_HELD, D_ICE_ON, D_MODE, D_SHIFT_TARGET, MODE_BRAKING, MODE_CHARGING, MODE_HYBRID,
-                     MODE_ICE, MODE_STANDSTILL_CHARGING, Q_SLIP_SIGN, S_ABS_SLIP, S_DEMAND, S_LOCK_MARGIN,
-                     S_REF_SPEED, S_SLIP, S_SLIP_DIRECTED, S_SOC, S_SPEED, S_TIME, S_W_E, S_W_IN, STRATEGY_ICE,
-                     X_DISTANCE, X_E_BAT_LOSS, X_E_BRAKE, X_E_DAMP, X_E_ECH, X_E_EM_LOSS, X_E_GRADE, X_E_ICE,
-                     X_E_RESIST, X_E_SLIP, X_FUEL, X_I_EM, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN,
-                     X_W_T, X_W_W, X_Z_DRIVER, X_Z_ENGINE)
+from .layout import (A_AIR_FLOW, A_FIRING, A_FUEL_RATE, A_F_BRAKE, A_F_DEMAND, A_I_BAT, A_LAMBDA, A_P_SLIP,
+                     A_THROTTLE, A_T_CLUTCH, A_T_DRIVE, A_T_EM, A_T_ICE, A_T_PROP, A_U_EM, A_V_REF, CLUTCH_LOCKED,
+                     CLUTCH_SLIPPING, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, D_SHIFT_TARGET,
+                     MODE_BRAKING, MODE_CHARGING, MODE_HYBRID, MODE_ICE, MODE_STANDSTILL_CHARGING, Q_SLIP_SIGN,
+                     STRATEGY_ICE, S_ABS_SLIP, S_DEMAND, S_LOCK_MARGIN, S_REF_SPEED, S_SLIP, S_SLIP_DIRECTED, S_SOC,
+                     S_SPEED, S_TIME, S_W_E, S_W_IN, X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_E_BAT_LOSS,
+                     X_E_BRAKE, X_E_DAMP, X_E_ECH, X_E_EM_LOSS, X_E_GRADE, X_E_ICE, X_E_RESIST, X_E_SLIP, X_FUEL,
+                     X_HC_ENGINE_OUT, X_HC_TAILPIPE, X_I_EM, X_NOX_ENGINE_OUT, X_NOX_TAILPIPE, X_PHI_D, X_PHI_P,
+                     X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER, X_Z_ENGINE)
 from .physics.battery import current_for_power, open_circuit_voltage
 from .physics.clutch import dissipated_power, engagement_capacity, slipping_torque
 from .physics.driveline import shaft_torque
-from .physics.engine import friction_torque, fuel_rate, full_load_torque, throttle_for
+from .physics.emissions import species_mass_flows
+from .physics.engine import full_load_torque, indicated_torque, motoring_torque, steady_fuel_line
 from .physics.machine import current_controller_voltage, current_derivative, current_limit
 from .physics.resistance import aerodynamic_force, grade_force, rolling_force
 from .physics.tables import cycle_reference
@@ -60,6 +63,7 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     i_em = x[X_I_EM]
     soc = x[X_SOC]
 
+    e = p.engine_model
     r = p.vehicle_wheel_radius_m
     mass = p.vehicle_mass_kg
     v = w_w * r
@@ -98,7 +102,6 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
         t_damp = -p.supervisor_active_damping_nms_per_rad * (w_in / i_total - w_w) / i_total
 
     # actuator limits
-    t_fr = friction_torque(w_e, p.engine_displacement_m3, p.engine_friction_mep_pa) if ice_on else 0.0
     t_wot = full_load_torque(w_e, p.engine_full_load_speed_rad_s, p.engine_full_load_torque_nm) if ice_on else 0.0
     k_t = p.machine_torque_constant_nm_per_a
     i_max = current_limit(w_em, p.machine_max_current_a, p.machine_max_power_w, k_t)
@@ -111,10 +114,10 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     # below split_limit * T_fmax, so that the split never asks the clutch for more than it holds
     t_ice_cap = p.clutch_actuation_split_limit * p.clutch_max_torque_nm
     if mode == MODE_HYBRID:  # ECMS (2.18-2.20) at the input-shaft speed the engine runs at once coupled
-        t_fr_in = friction_torque(w_in, p.engine_displacement_m3, p.engine_friction_mep_pa)
         t_wot_in = full_load_torque(w_in, p.engine_full_load_speed_rad_s, p.engine_full_load_torque_nm)
-        t_ice_req, t_em_req = ecms_split(t_req, w_in, p.supervisor_ecms_lambda, -t_fr_in, min(t_wot_in, t_ice_cap),
-                                         k_t * i_min, k_t * i_max, t_fr_in, p.engine_indicated_efficiency,
+        t_zero_fuel, eta_fuel = steady_fuel_line(w_in, e)
+        t_ice_req, t_em_req = ecms_split(t_req, w_in, p.supervisor_ecms_lambda, motoring_torque(w_in, e),
+                                         min(t_wot_in, t_ice_cap), k_t * i_min, k_t * i_max, t_zero_fuel, eta_fuel,
                                          p.machine_resistance_ohm, k_t, u_oc, p.battery_internal_resistance_ohm)
     else:
         t_ice_req, t_em_req = split_torque(mode, t_req, k_t * i_max, p.supervisor_charging_torque_nm)
@@ -132,10 +135,18 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     slip = w_e - w_in
     t_max = p.clutch_max_torque_nm
     t_cl = 0.0
+    t_air_charge = 0.0  # torque the engine's control holds air for, beyond its command (launch)
     if slipping:  # the friction direction is the slip phase's (discrete) direction, see resets.begin_slip
+        # stall protection: the clamp stays a margin (the unreserved share of the full-load torque)
+        # below the torque the engine gives now; the engine holds the air for the clamp's aim in
+        # either direction, so that it can drive as soon as the slip reverses
         direction = q[Q_SLIP_SIGN]
+        margin = (1.0 - p.clutch_actuation_engine_reserve) * t_wot
+        aim = engagement_capacity(t_ice_req, 1.0, p.clutch_actuation_kiss_torque_nm, t_max, t_wot - margin)
+        t_air_charge = aim + margin
+        t_available = available_torque(x, w_e, e) if ice_on else 0.0
         capacity = engagement_capacity(t_ice_req, direction, p.clutch_actuation_kiss_torque_nm, t_max,
-                                       p.clutch_actuation_engine_reserve * t_wot)
+                                       t_available - margin)
         t_cl = slipping_torque(direction, capacity)
     if (mode == MODE_HYBRID or mode == MODE_CHARGING) and not locked:
         t_em_req = t_req - t_cl  # the EM carries the demand while the clutch engages
@@ -153,46 +164,44 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     t_em = k_t * i_em
     i_bat = current_for_power(u_em * i_em, u_oc, p.battery_internal_resistance_ohm)
 
-    # engine: speed control unless locked to the wheels, then torque control; the torque it would
-    # give locked (torque control) also decides whether a locked clutch holds (lock margin)
+    # engine: speed control unless locked to the wheels, then torque control
     t_in_ext = (t_em if synced else 0.0) - p.gearbox_input_damping_nms_per_rad * w_in
     speed_mode = ice_on and not (locked and in_gear)
-    throttle = 0.0
-    t_ice = 0.0
-    t_ice_locked = 0.0
     w_target = 0.0
-    t_cmd = 0.0
-    if ice_on:
-        throttle_locked = throttle_for(t_ice_req, t_wot, t_fr)
-        t_ice_locked = throttle_locked * (t_wot + t_fr) - t_fr
-        if speed_mode:
-            if mode == MODE_STANDSTILL_CHARGING:
-                w_target = p.engine_charge_speed_rad_s
-            elif shifting:
-                w_target = max(p.engine_idle_speed_rad_s, p.gearbox_ratios[d[D_SHIFT_TARGET]] * w_t)
-            elif slipping:
-                # close the slip from its side (just past the input shaft) so that it reverses and locks;
-                # while driving, hold at least the launch speed, and flare above the input shaft when
-                # the request exceeds what the clamp can pass (the clutch then slips at capacity)
-                direction = q[Q_SLIP_SIGN]
-                excess = min(max((direction * t_ice_req + p.clutch_actuation_kiss_torque_nm - t_max)
-                                 / FLARE_RAMP_NM, 0.0), 1.0)
-                w_target = w_in - direction * 2.0 * p.clutch_actuation_lock_slip_rad_s + direction * excess \
-                    * FLARE_SPEED_RAD_S
-                if direction > 0.0:
-                    w_target = max(p.engine_launch_speed_rad_s, w_target)
-            elif mode == MODE_HYBRID or mode == MODE_CHARGING or mode == MODE_ICE:
-                w_target = max(p.engine_idle_speed_rad_s, w_in)
-            else:
-                w_target = p.engine_idle_speed_rad_s
-            load = t_cl if slipping else (-t_in_ext if locked else 0.0)
-            t_cmd = speed_control_torque(w_target, w_e, load, x[X_Z_ENGINE], p.engine_speed_control_kp_nm_s)
-            throttle = throttle_for(t_cmd, t_wot, t_fr)
-            t_ice = throttle * (t_wot + t_fr) - t_fr
+    t_cmd = t_ice_req
+    if speed_mode:
+        if mode == MODE_STANDSTILL_CHARGING:
+            w_target = p.engine_charge_speed_rad_s
+        elif shifting:
+            w_target = max(p.engine_idle_speed_rad_s, p.gearbox_ratios[d[D_SHIFT_TARGET]] * w_t)
+        elif slipping:
+            # close the slip from its side (just past the input shaft) so that it reverses and locks;
+            # while driving, hold at least the launch speed, and flare above the input shaft when
+            # the request exceeds what the clamp can pass (the clutch then slips at capacity)
+            direction = q[Q_SLIP_SIGN]
+            excess = min(max((direction * t_ice_req + p.clutch_actuation_kiss_torque_nm - t_max)
+                             / FLARE_RAMP_NM, 0.0), 1.0)
+            w_target = w_in - direction * 2.0 * p.clutch_actuation_lock_slip_rad_s + direction * excess \
+                * FLARE_SPEED_RAD_S
+            if direction > 0.0 or (in_gear and w_in < p.supervisor_decouple_speed_rad_s):
+                # below the decouple speed the clutch cannot lock: the engine drives the slip either way
+                w_target = max(p.engine_launch_speed_rad_s, w_target)
+        elif mode == MODE_HYBRID or mode == MODE_CHARGING or mode == MODE_ICE:
+            w_target = max(p.engine_idle_speed_rad_s, w_in)
         else:
-            t_cmd = t_ice_req
-            throttle = throttle_locked
-            t_ice = t_ice_locked
+            w_target = p.engine_idle_speed_rad_s
+        load = t_cl if slipping else (-t_in_ext if locked else 0.0)
+        t_cmd = speed_control_torque(w_target, w_e, load, x[X_Z_ENGINE], p.engine_speed_control_kp_nm_s)
+
+    # engine (mean value model) with its control unit: the throttle opens for the request (plus the
+    # reserve under speed control), the torque builds up with the manifold pressure, the ignition trims
+    # it down to the request; the torque it would give locked decides whether a locked clutch holds
+    air_request = max(t_cmd + p.engine_idle_torque_reserve_nm, t_air_charge) if speed_mode else t_cmd
+    t_ice, throttle, share, m_ac, m_fi, m_fc, lam, t_losses = engine_unit(x, t_cmd, air_request, w_e, ice_on, e,
+                                                                          dxdt)
+    t_ice_locked = t_ice
+    if speed_mode:  # same air and fuel, the ignition trimmed to the torque-control request
+        t_ice_locked = indicated_torque(t_ice_req + t_losses, m_fc, m_ac, w_e, e) - t_losses
 
     # rigid groups
     t_p = shaft_torque(p.propeller_shaft_stiffness_nm_per_rad, p.propeller_shaft_damping_nms_per_rad,
@@ -253,14 +262,21 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     dxdt[X_SOC] = -i_bat / p.battery_capacity_as
     dxdt[X_Z_DRIVER] = integral_rate(v_ref, v, x[X_Z_DRIVER], p.driver_integral_gain_per_s2,
                                      p.driver_integral_limit_mps2, p.driver_antiwindup_time_s, held or shifting)
-    dxdt[X_Z_ENGINE] = speed_control_integral_rate(w_target, w_e, p.engine_speed_control_ki_nm, t_cmd, t_ice,
-                                                   p.engine_speed_control_antiwindup_s) if speed_mode else 0.0
+    if speed_mode:  # anti-windup against the engine's static limits (its lag is no saturation)
+        t_sat = min(max(t_cmd, motoring_torque(w_e, e)), t_wot)
+        dxdt[X_Z_ENGINE] = speed_control_integral_rate(w_target, w_e, p.engine_speed_control_ki_nm, t_cmd, t_sat,
+                                                       p.engine_speed_control_antiwindup_s)
+    else:
+        dxdt[X_Z_ENGINE] = 0.0
 
-    fuel = fuel_rate(throttle, t_wot, t_fr, w_e, p.engine_indicated_efficiency,
-                     p.engine_fuel_lower_heating_value_j_per_kg) if ice_on else 0.0
+    # emissions of the firing cylinders (appendix calcemissions), the catalyst converting once lit off
+    co_b = nox_b = hc_b = co_a = nox_a = hc_a = 0.0
+    if share > 0.0:
+        co_b, nox_b, hc_b, co_a, nox_a, hc_a = species_mass_flows(lam, share * (m_ac + m_fc),
+                                                                  t > p.catalyst_light_off_time_s, p.emission_model)
     p_slip = dissipated_power(t_cl, slip) if slipping else 0.0
     v_moving = 0.0 if held else v
-    dxdt[X_FUEL] = fuel
+    dxdt[X_FUEL] = m_fi
     dxdt[X_DISTANCE] = v
     dxdt[X_E_SLIP] = p_slip
     dxdt[X_E_BRAKE] = f_brake * v_moving
@@ -278,6 +294,12 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     dxdt[X_E_BAT_LOSS] = p.battery_internal_resistance_ohm * i_bat * i_bat
     dxdt[X_E_ECH] = u_oc * i_bat
     dxdt[X_E_ICE] = t_ice * w_e
+    dxdt[X_CO_ENGINE_OUT] = co_b
+    dxdt[X_NOX_ENGINE_OUT] = nox_b
+    dxdt[X_HC_ENGINE_OUT] = hc_b
+    dxdt[X_CO_TAILPIPE] = co_a
+    dxdt[X_NOX_TAILPIPE] = nox_a
+    dxdt[X_HC_TAILPIPE] = hc_a
 
     sig[S_TIME] = t
     sig[S_SPEED] = v
@@ -303,4 +325,7 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     aux[A_THROTTLE] = throttle
     aux[A_T_PROP] = t_p
     aux[A_T_DRIVE] = t_d
-    aux[A_FUEL_RATE] = fuel
+    aux[A_FUEL_RATE] = m_fi
+    aux[A_AIR_FLOW] = m_ac
+    aux[A_LAMBDA] = lam
+    aux[A_FIRING] = share

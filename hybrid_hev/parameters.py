@@ -18,6 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from .physics.emissions import emission_model
+from .physics.engine import derived_full_load_curve
+
 __all__ = ["ModelParameters", "ParameterError", "VehicleParameters", "load_vehicle", "model_parameters",
            "parameter_paths", "check_parameter_path"]
 
@@ -110,15 +113,45 @@ class Engine:
     launch_speed_rpm: float = _positive()
     charge_speed_rpm: float = _positive()
     max_speed_rpm: float = _positive()
-    full_load_speed_rpm: tuple[float, ...] = _nonnegative()
-    full_load_torque_nm: tuple[float, ...] = _nonnegative()
     friction_mep_pa: tuple[float, ...] = _nonnegative(length=3)
     indicated_efficiency: float = _positive(max=0.6)
     fuel_lower_heating_value_j_per_kg: float = _positive()
     fuel_density_kg_per_m3: float = _positive()
+    stoichiometric_air_fuel_ratio: float = _positive()
+    ambient_pressure_pa: float = _positive()
+    intake_temperature_k: float = _positive()
+    gas_constant_j_per_kg_k: float = _positive()
+    heat_capacity_ratio: float = _positive(min=1.0)
+    intake_manifold_volume_m3: float = _positive()
+    throttle_diameter_m: float = _positive()
+    throttle_discharge_coefficient: float = _positive(max=1.0)
+    throttle_leak_area_m2: float = _positive()
+    volumetric_efficiency: tuple[float, ...] = _any(length=3)
+    ignition_min_efficiency: float = _fraction()
+    idle_torque_reserve_nm: float = _nonnegative()
+    fuel_cut_band_nm: float = _positive()
+    film_fraction: float = _fraction(max=0.99)
+    film_time_constant_s: float = _positive()
+    film_compensation: float = _fraction()
+    lambda_sensor_delay_s: float = _positive()
+    lambda_sensor_time_constant_s: float = _positive()
+    lambda_sensor_range: tuple[float, ...] = _positive(length=2)
+    lambda_control_kp: float = _nonnegative()
+    lambda_control_ki_per_s: float = _nonnegative()
+    lambda_control_window: float = _positive()
     speed_control_kp_nm_s: float = _positive()
     speed_control_ki_nm: float = _nonnegative()
     speed_control_antiwindup_s: float = _positive()
+
+
+# the [engine] section as the compiled engine functions take it; one class at module level, so that
+# numba's on-disk cache finds it again by name in a new process
+EngineModel = namedtuple("EngineModel", sorted(f.name for f in dataclasses.fields(Engine)))
+
+
+@dataclass(frozen=True)
+class Catalyst:
+    light_off_time_s: float = _nonnegative()
 
 
 @dataclass(frozen=True)
@@ -190,6 +223,7 @@ class VehicleParameters:
     final_drive: FinalDrive
     drive_shaft: Shaft
     engine: Engine
+    catalyst: Catalyst
     machine: Machine
     battery: Battery
     driver: Driver
@@ -293,7 +327,7 @@ def _from_dict(cls, data: Any, where: str):
 
 
 _SECTIONS = {c.__name__: c for c in (Vehicle, ClutchSpec, ClutchActuation, Gearbox, Shaft, PropellerShaft,
-                                     FinalDrive, Engine, Machine, Battery, Driver, Supervisor, Clutches)}
+                                     FinalDrive, Engine, Catalyst, Machine, Battery, Driver, Supervisor, Clutches)}
 
 
 def _check_consistency(p: VehicleParameters) -> None:
@@ -306,10 +340,13 @@ def _check_consistency(p: VehicleParameters) -> None:
     require(all(a < c for a, c in zip(g.upshift_kmh, g.upshift_kmh[1:])), "gearbox.upshift_kmh: must increase")
     require(all(d < u for d, u in zip(g.downshift_kmh[1:], g.upshift_kmh[1:])),
             "gearbox.downshift_kmh: each down-shift speed must be below the up-shift speed of that gear")
-    require(len(e.full_load_speed_rpm) == len(e.full_load_torque_nm) >= 2,
-            "engine.full_load_speed_rpm and engine.full_load_torque_nm: need equal lengths, at least 2")
-    require(all(a < c for a, c in zip(e.full_load_speed_rpm, e.full_load_speed_rpm[1:])),
-            "engine.full_load_speed_rpm: must increase strictly")
+    require(e.lambda_sensor_range[0] < 1.0 < e.lambda_sensor_range[1],
+            "engine.lambda_sensor_range: need [rich limit < 1, lean limit > 1]")
+    require(e.throttle_leak_area_m2 < e.throttle_discharge_coefficient * math.pi * e.throttle_diameter_m ** 2 / 4.0,
+            "engine.throttle_leak_area_m2: must be below the open throttle's effective area")
+    c0, c1, c2 = e.volumetric_efficiency
+    require(all(c0 + c1 * n + c2 * n * n > 0.0 for n in (0.0, e.max_speed_rpm / 1000.0)),
+            "engine.volumetric_efficiency: must be positive from standstill to max_speed_rpm")
     require(e.idle_speed_rpm < e.launch_speed_rpm < e.max_speed_rpm,
             "engine: need idle_speed_rpm < launch_speed_rpm < max_speed_rpm")
     require(e.idle_speed_rpm < e.charge_speed_rpm < e.max_speed_rpm,
@@ -410,7 +447,25 @@ def _model_values(params: VehicleParameters, strategy: str) -> dict[str, Any]:
     flat["gearbox_upshift_mps"] = np.asarray(params.gearbox.upshift_kmh) / 3.6
     flat["gearbox_downshift_mps"] = np.asarray(params.gearbox.downshift_kmh) / 3.6
     flat["strategy_code"] = float({"hybrid": 0, "ice": 1, "electric": 2}[strategy])
+    flat["emission_model"] = emission_model()
+    # derived: the engine's full-load curve, the steady state of its model at full throttle
+    speeds = np.linspace(0.0, flat["engine_max_speed_rad_s"], _FULL_LOAD_POINTS)
+    flat["engine_full_load_speed_rad_s"] = speeds
+    flat["engine_model"] = _engine_model(params.engine)
+    torque = np.zeros_like(speeds)
+    derived_full_load_curve(speeds, flat["engine_model"], torque)
+    flat["engine_full_load_torque_nm"] = torque
     return flat
+
+
+def _engine_model(engine: Engine) -> EngineModel:
+    """The [engine] section as a small tuple of floats (lists as tuples), the argument of the compiled
+    engine and ECU functions: passing it costs the hot path no reference counting of arrays."""
+    values = dataclasses.asdict(engine)
+    return EngineModel(**{k: tuple(v) if isinstance(v, (list, tuple)) else float(v) for k, v in values.items()})
+
+
+_FULL_LOAD_POINTS = 64
 
 
 # One class at module level (every vehicle file has the same fields): numba's on-disk cache keys the

@@ -11,9 +11,11 @@ from __future__ import annotations
 import math
 
 from .layout import (A_T_CLUTCH, CLUTCH_LOCKED, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_SHIFT_TARGET,
-                     Q_PENDING_SINCE, Q_SHIFT_END, Q_SLIP_REVERSED_AT, Q_SLIP_SIGN, X_W_E, X_W_EM, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER,
-                     X_Z_ENGINE)
+                     Q_PENDING_SINCE, Q_SHIFT_END, Q_SLIP_REVERSED_AT, Q_SLIP_SIGN, X_FILM, X_HC_ENGINE_OUT,
+                     X_HC_TAILPIPE, X_LAMBDA_DELAY, X_LAMBDA_SENSOR, X_P_IM, X_W_E, X_W_EM, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER, X_Z_ENGINE)
 from .physics.driveline import coupled_speed
+from .physics.emissions import catalyst_efficiencies
+from .physics.engine import closed_throttle_pressure
 
 
 def _input_group(sim, engine: bool, em: bool, output: bool) -> float:
@@ -76,20 +78,36 @@ def engage_em(sim) -> None:
     sim.add_loss("synchronizer", loss)
 
 
-def start_engine(sim) -> None:
-    """The starter brings the engine to idle; its energy is logged as starter work."""
-    p, x = sim.p, sim.x
+def crank(p, x) -> None:
+    """The starter brings the engine to idle with the throttle closed: cranking pumps the manifold down
+    to the closed-throttle pressure at idle; the lambda sensor starts at its stoichiometric reading."""
     x[X_W_E] = p.engine_idle_speed_rad_s
     x[X_Z_ENGINE] = 0.0
-    sim.add_loss("starter", -0.5 * p.engine_inertia_kgm2 * x[X_W_E] ** 2)
+    x[X_P_IM] = closed_throttle_pressure(x[X_W_E], p.engine_model)
+    x[X_LAMBDA_DELAY] = 1.0
+    x[X_LAMBDA_SENSOR] = 1.0
+
+
+def start_engine(sim) -> None:
+    """The starter brings the engine to idle; its energy is logged as starter work."""
+    crank(sim.p, sim.x)
+    sim.add_loss("starter", -0.5 * sim.p.engine_inertia_kgm2 * sim.x[X_W_E] ** 2)
 
 
 def stop_engine(sim) -> None:
-    """Fuel and ignition off: the engine runs down; its kinetic energy is lost."""
-    x = sim.x
-    sim.add_loss("engine_stop", 0.5 * sim.p.engine_inertia_kgm2 * x[X_W_E] ** 2)
+    """Fuel and ignition off: the engine runs down; its kinetic energy is lost. The air pumped through
+    the ports in the run-down evaporates the wall film: its fuel leaves unburnt as HC, which a lit-off
+    catalyst oxidizes in the excess air (its efficiency at the lean end of the tables)."""
+    p, x = sim.p, sim.x
+    sim.add_loss("engine_stop", 0.5 * p.engine_inertia_kgm2 * x[X_W_E] ** 2)
     x[X_W_E] = 0.0
     x[X_Z_ENGINE] = 0.0
+    purged = x[X_FILM]
+    x[X_FILM] = 0.0
+    x[X_HC_ENGINE_OUT] += purged
+    if sim.t > p.catalyst_light_off_time_s:
+        purged *= 1.0 - catalyst_efficiencies(math.inf, p.emission_model)[2]
+    x[X_HC_TAILPIPE] += purged
 
 
 def hold_car(sim) -> None:

@@ -10,8 +10,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .events import ClutchCoupling, EventLog
-from .layout import (X_DISTANCE, X_E_BAT_LOSS, X_E_BRAKE, X_E_DAMP, X_E_ECH, X_E_EM_LOSS, X_E_GRADE, X_E_ICE,
-                     X_E_RESIST, X_E_SLIP, X_FUEL, X_I_EM, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN,
+from .layout import (X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_E_BAT_LOSS, X_E_BRAKE, X_E_DAMP, X_E_ECH,
+                     X_E_EM_LOSS, X_E_GRADE, X_E_ICE,
+                     X_E_RESIST, X_E_SLIP, X_FUEL, X_HC_ENGINE_OUT, X_HC_TAILPIPE, X_I_EM, X_NOX_ENGINE_OUT,
+                     X_NOX_TAILPIPE, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN,
                      X_W_T, X_W_W, D_GEAR)
 from .trace import Trace
 
@@ -75,6 +77,8 @@ class Result:
     couplings: list[ClutchCoupling] = field(repr=False)
     ecms_lambda: float | None = None       # ECMS equivalence factor used (hybrid strategy)
     lambda_calibration_runs: int = 0       # whole-cycle simulations its calibration took
+    emissions_g_per_km: dict[str, float] = field(default_factory=dict)             # co, hc, nox after the catalyst
+    emissions_before_cat_g_per_km: dict[str, float] = field(default_factory=dict)  # co, hc, nox engine-out
 
     def to_dict(self) -> dict:
         out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k not in ("events", "trace", "couplings")}
@@ -115,6 +119,7 @@ class Result:
         ledger = {
             "fuel_chemical": x[X_FUEL] * p.engine_fuel_lower_heating_value_j_per_kg,
             "engine_work": x[X_E_ICE],
+            "engine_losses": x[X_FUEL] * p.engine_fuel_lower_heating_value_j_per_kg - x[X_E_ICE],
             "battery_electrochemical": x[X_E_ECH],
             "starter": -losses.get("starter", 0.0),
             "battery_loss": x[X_E_BAT_LOSS],
@@ -147,4 +152,13 @@ class Result:
             speed_rmse_kmh=float(np.sqrt(np.mean(err ** 2))), speed_max_error_kmh=float(np.abs(err).max()),
             energy_j={k: float(v) for k, v in ledger.items()}, energy_residual_j=float(residual),
             energy_residual_pct=float(100.0 * residual / gross) if gross > 0 else 0.0,
-            wall_time_s=sim.wall_time_s, solver=dict(sim.stats), events=sim.log, trace=trace, couplings=couplings)
+            wall_time_s=sim.wall_time_s, solver=dict(sim.stats), events=sim.log, trace=trace, couplings=couplings,
+            emissions_g_per_km=_per_km(x, (X_CO_TAILPIPE, X_HC_TAILPIPE, X_NOX_TAILPIPE), distance_km),
+            emissions_before_cat_g_per_km=_per_km(x, (X_CO_ENGINE_OUT, X_HC_ENGINE_OUT, X_NOX_ENGINE_OUT),
+                                                  distance_km))
+
+
+def _per_km(x: np.ndarray, indices: tuple[int, int, int], distance_km: float) -> dict[str, float]:
+    """Emitted masses [kg] at (CO, HC, NOx) state indices as g/km (appendix calcemissions)."""
+    return {name: float(x[i] * 1000.0 / distance_km) if distance_km > 0 else math.nan
+            for name, i in zip(("co", "hc", "nox"), indices)}

@@ -21,10 +21,12 @@ from .events import Event, EventLog
 from .integrate import powertrain, rosenbrock
 from .integrate.reference import advance_reference
 from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, MODE_STANDSTILL,
-                     N_DISCRETE, N_DYNAMIC, N_MEMORY, N_STATE, SIGNAL_NAMES, X_I_EM, X_PHI_D, X_PHI_P, X_SOC, X_W_E,
-                     X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER, X_Z_ENGINE)
+                     N_DISCRETE, N_DYNAMIC, N_MEMORY, N_STATE, SIGNAL_NAMES, X_FILM, X_I_EM, X_LAMBDA_DELAY,
+                     X_LAMBDA_SENSOR, X_P_IM, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W,
+                     X_Z_DRIVER, X_Z_ENGINE, X_Z_LAMBDA)
 from .model import evaluate
 from .parameters import VehicleParameters, model_parameters
+from .resets import crank
 from .supervisor import build_automaton
 from .trace import TraceRows
 
@@ -74,6 +76,10 @@ _ATOL_SCALE[X_I_EM] = 100.0
 _ATOL_SCALE[X_SOC] = 0.01
 _ATOL_SCALE[[X_Z_DRIVER]] = 1.0
 _ATOL_SCALE[[X_Z_ENGINE]] = 10.0
+_ATOL_SCALE[X_P_IM] = 1.0e4
+_ATOL_SCALE[X_FILM] = 1.0e-5
+_ATOL_SCALE[[X_LAMBDA_DELAY, X_LAMBDA_SENSOR]] = 1.0
+_ATOL_SCALE[X_Z_LAMBDA] = 0.1
 
 
 def _guard_arrays(params, q, d, edges: list[Edge]):
@@ -121,9 +127,11 @@ class Simulation:
         self.d[D_MODE] = MODE_STANDSTILL
         self.d[D_CLUTCH] = CLUTCH_OPEN
         self.d[D_HELD] = 1
+        self.x[X_P_IM] = vehicle.engine.ambient_pressure_pa
+        self.x[X_LAMBDA_DELAY] = self.x[X_LAMBDA_SENSOR] = 1.0
         if strategy == "ice":
             self.d[D_ICE_ON] = 1
-            self.x[X_W_E] = self.p.engine_idle_speed_rad_s
+            crank(self.p, self.x)
         self.x_initial = self.x.copy()
         self.q = np.zeros(N_MEMORY)
         self.log = EventLog()

@@ -16,6 +16,12 @@ def test_compare_writes_both_strategies_with_the_thesis_reference(tmp_path, caps
     assert abs(ours["soc_drift"]) < 0.002
     assert ours["fuel_l_per_100km"] < data["eudc"]["ice"]["ours"]["fuel_l_per_100km"]
     assert data["eudc"]["ice"]["result"]["strategy"] == "ice"
+    # Table 3.5: emissions after the catalyst beside the thesis's, and before it
+    assert "Table 3.5 emissions of EUDC" in text
+    assert thesis["co_g_per_km"] == 0.04 and thesis["nox_g_per_km"] == 0.01
+    for species in ("co", "hc", "nox"):
+        assert ours[f"{species}_g_per_km"] == data["eudc"]["hybrid"]["result"]["emissions_g_per_km"][species]
+        assert 0.0 < ours[f"{species}_g_per_km"] < ours[f"{species}_before_cat_g_per_km"]
 
 
 def test_run_with_a_fixed_lambda_reports_it(tmp_path, capsys):

@@ -15,8 +15,8 @@ from hybrid_hev.cli import main
 from hybrid_hev.export import events_csv, write_atomic, write_text_atomic, write_trace
 
 # unit suffixes of the column names, and the columns that are dimensionless or discrete
-UNITS = ("_s", "_kmh", "_mps", "_mps2", "_rad_s", "_rad", "_a", "_v", "_nm", "_n", "_w", "_j", "_kg", "_kg_s", "_m")
-UNITLESS = {"soc", "throttle", "mode", "clutch", "gear", "kind", "source", "target", "label", "guard", "energy_kind"}
+UNITS = ("_s", "_kmh", "_mps", "_mps2", "_rad_s", "_rad", "_a", "_v", "_nm", "_n", "_w", "_j", "_kg", "_kg_s", "_m", "_pa")
+UNITLESS = {"soc", "throttle", "lambda", "lambda_delay", "lambda_sensor", "z_lambda", "firing_share", "mode", "clutch", "gear", "kind", "source", "target", "label", "guard", "energy_kind"}
 
 
 @pytest.fixture(scope="module")

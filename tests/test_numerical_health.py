@@ -11,7 +11,7 @@ import hybrid_hev as hh
 from hybrid_hev.drive_cycle import DriveCycle
 
 FUEL_RTOL_LIMIT = 0.05e-2   # relative fuel change from rtol 1e-4 to 1e-7 (issue 8)
-HWFET_LAMBDA = 2.623        # about the calibrated lambda of HWFET (docs/validation.md)
+COASTING_LAMBDA = 2.4       # HWFET leaves coasting into hybrid at 139.8 s with this lambda
 
 
 @pytest.mark.parametrize("strategy", ["hybrid", "ice"])
@@ -27,7 +27,7 @@ def _modes(result):
 
 
 def test_reference_path_fires_by_priority_when_guards_cross_together():
-    """Regression: at t = 139.38 s of HWFET the accelerator is pressed in coasting with SOC below the
+    """Regression: at t = 139.8 s of HWFET (lambda 2.4) the accelerator is pressed in coasting with SOC below the
     band, so 'accelerator' (to electric, priority 33) and 'accelerator, SOC below soc_high' (to hybrid,
     32) cross at the same instant through the same demand term. The reference path chose by priority
     only among guards whose located roots were bit-equal, which solve_ivp's root finder does not give
@@ -38,7 +38,7 @@ def test_reference_path_fires_by_priority_when_guards_cross_together():
     first = hwfet.time_s <= 145.0
     cycle = DriveCycle("hwfet_145s", hwfet.time_s[first], hwfet.speed_mps[first], hwfet.grade_rad[first],
                        "bundled:hwfet, first 145 s", ())
-    vehicle = hh.load_vehicle().replace(**{"supervisor.ecms_lambda": HWFET_LAMBDA})
+    vehicle = hh.load_vehicle().replace(**{"supervisor.ecms_lambda": COASTING_LAMBDA})
     fast, ref = (hh.simulate(cycle, vehicle, ecms_lambda="vehicle", backend=b) for b in ("fast", "reference"))
     both = [_modes(fast), _modes(ref)]
     for modes in both:

@@ -19,12 +19,14 @@ import hybrid_hev as hh
 from hybrid_hev.drive_cycle import DriveCycle
 from hybrid_hev.inspect import TABLE_2_3
 from hybrid_hev.layout import X_SOC, X_W_E
+from hybrid_hev.result import LEDGER_SUPPLIED
 
 MAX_SPEED_MPS = 130.0 / 3.6
 MAX_ACCELERATION_MPS2 = 3.0
 MIN_ACCELERATION_MPS2 = 0.8     # a gentler ramp to 130 km/h would last over 45 s
 ECMS_LAMBDA = 2.6               # about the calibrated value of every bundled cycle (docs/validation.md)
 RESIDUAL_LIMIT_PCT = 0.1
+RESIDUAL_FLOOR_J = 1.0          # an engine idling at standstill does no net work: its ledger is rounding
 POINT_KINDS = ("engine_start", "engine_stop")
 
 PROPERTY_SETTINGS = settings(deadline=None, derandomize=True, database=None, print_blob=True,
@@ -130,7 +132,8 @@ def check_invariants(r: hh.Result, strategy: str) -> None:
     assert r.clutch_couplings == len(r.couplings) == len(lockups)
     assert [c.lock_time_s for c in r.couplings] == [e.t for e in lockups]
     # the energy ledger closes
-    assert abs(r.energy_residual_pct) < RESIDUAL_LIMIT_PCT, r.energy_j
+    supplied = sum(abs(r.energy_j[k]) for k in LEDGER_SUPPLIED)
+    assert abs(r.energy_residual_j) < max(RESIDUAL_LIMIT_PCT / 100.0 * supplied, RESIDUAL_FLOOR_J), r.energy_j
 
 
 @settings(PROPERTY_SETTINGS, max_examples=120)

@@ -89,7 +89,7 @@ SCENARIOS = [
               EM_ENGAGES, EM_OPENS),
              {"battery.initial_soc": 0.29, **SMALL_BATTERY}),
     Scenario("launch_from_standstill_charging_locked_then_charging", "hybrid",
-             ((0, 0), (10, 0), (20, 40), (40, 40), (50, 0), (55, 0)),
+             ((0, 0), (10, 0), (20, 40), (26, 40), (30, 36), (34, 40), (40, 40), (50, 0), (55, 0)),
              (pt("standstill_charging/locked", "electric/open", "launch (always by the EM)"),
               pt("electric/open", "charging/open", "SOC low"),
               pt("charging/open", "charging/locked", "lock-up at matched speeds"),

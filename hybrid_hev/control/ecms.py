@@ -4,8 +4,8 @@ At each instant the input-shaft torque demand T_req is split into ICE torque T_I
 T_em = T_req - T_ICE so as to minimise the Hamiltonian H = P_fuel + lambda P_ech, with lambda constant
 (eq. 2.20). Both powers come from the model's own equations:
 
-- P_fuel = (T_ICE + T_fr) w / eta_i: the Willans fuel power of the engine model, linear in T_ICE
-  (zero at fuel cut, T_ICE = -T_fr);
+- P_fuel = (T_ICE + T_0) w / eta: the steady fuel power of the mean value engine at lambda = 1,
+  linear in T_ICE (``physics.engine.steady_fuel_line`` gives T_0 and eta);
 - P_ech = U_oc i_b with U_oc i_b - R_b i_b^2 = P_el and P_el = T_em w + R_em (T_em / k_t)^2 (steady
   current): convex and increasing in T_em.
 
@@ -48,14 +48,14 @@ def electrochemical_power_slope(t_em, w, resistance, torque_constant, u_oc, r_ba
 
 
 @nb.njit(cache=True)
-def hamiltonian(t_ice, t_req, w, lam, t_fr, eta_i, resistance, torque_constant, u_oc, r_bat):
-    """H = P_fuel + lambda P_ech [W] for the split (t_ice, t_req - t_ice)."""
-    p_fuel = (t_ice + t_fr) * w / eta_i
+def hamiltonian(t_ice, t_req, w, lam, t_zero_fuel, eta, resistance, torque_constant, u_oc, r_bat):
+    """H = P_fuel + lambda P_ech [W] for the split (t_ice, t_req - t_ice); P_fuel = (t_ice + t_zero_fuel) w / eta."""
+    p_fuel = (t_ice + t_zero_fuel) * w / eta
     return p_fuel + lam * electrochemical_power(t_req - t_ice, w, resistance, torque_constant, u_oc, r_bat)
 
 
 @nb.njit(cache=True)
-def ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, t_fr, eta_i, resistance,
+def ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, t_zero_fuel, eta, resistance,
                torque_constant, u_oc, r_bat):
     """(T_ICE, T_em) [N m] minimising H at input-shaft speed w with both torques within their limits.
 
@@ -66,7 +66,7 @@ def ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, t_fr, et
     if lo >= hi:
         t_ice = t_ice_max if t_req > 0.0 else t_ice_min
         return t_ice, t_req - t_ice
-    fuel_slope = w / eta_i
+    fuel_slope = w / eta
 
     def slope(t_ice):  # dH/dT_ICE, increasing in t_ice
         return fuel_slope - lam * electrochemical_power_slope(t_req - t_ice, w, resistance, torque_constant,

@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..layout import N_DYNAMIC, N_STATE, X_DISTANCE, X_FUEL
+from ..layout import (N_DYNAMIC, N_STATE, X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_FUEL, X_HC_ENGINE_OUT,
+                      X_HC_TAILPIPE, X_NOX_ENGINE_OUT, X_NOX_TAILPIPE)
 from ..model import evaluate
 from .rosenbrock import STATUS_BUFFER, STATUS_EVENT, STATUS_STOP, guard_values
 
@@ -22,6 +23,8 @@ _METHOD = "LSODA"
 _QUADRATURE_ATOL = np.full(N_STATE - N_DYNAMIC, 0.1)  # energies [J]
 _QUADRATURE_ATOL[X_FUEL - N_DYNAMIC] = 1e-7            # fuel [kg]
 _QUADRATURE_ATOL[X_DISTANCE - N_DYNAMIC] = 1e-3        # distance [m]
+_QUADRATURE_ATOL[[k - N_DYNAMIC for k in (X_CO_ENGINE_OUT, X_NOX_ENGINE_OUT, X_HC_ENGINE_OUT, X_CO_TAILPIPE,
+                                          X_NOX_TAILPIPE, X_HC_TAILPIPE)]] = 1e-9  # emitted masses [kg]
 
 
 def _past_root(event, dense, t_root, t_max):

@@ -23,12 +23,13 @@ def engagement_capacity(torque_request, slip_speed, kiss_torque, max_torque, eng
     requested clutch torque [N m] that a clutch slipping in this direction can pass (sgn(slip) T_req > 0),
     never more than T_fmax (Table 2.1). While the engine drives the slip (slip > 0) the clamp also stays
     below the torque the engine has available [N m], so that it is not dragged below its speed (stall
-    protection). Only the sign of ``slip_speed`` matters. With kiss_torque >= T_fmax this is eq. 2.8's
+    protection), opening below the kiss point when the engine has less. Only the sign of ``slip_speed``
+    matters. With kiss_torque >= T_fmax this is eq. 2.8's
     constant T_fmax."""
     passable = torque_request if slip_speed >= 0.0 else -torque_request
     c = kiss_torque + (passable if passable > 0.0 else 0.0)
     if slip_speed > 0.0 and c > engine_available:
-        c = max(engine_available, kiss_torque)
+        c = max(engine_available, 0.0)
     return c if c < max_torque else max_torque
 
 

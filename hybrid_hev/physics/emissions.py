@@ -26,7 +26,7 @@ from scipy.interpolate import CubicSpline
 
 from .tables import interp_linear_short, interp_piecewise_cubic
 
-__all__ = ["catalyst_efficiencies", "clip_lambda", "emission_model", "engine_out", "species_mass_flows"]
+__all__ = ["EmissionModel", "catalyst_efficiencies", "clip_lambda", "emission_model", "engine_out", "species_mass_flows"]
 
 _PERCENT = 1e-2
 _PER_MILLE = 1e-3
@@ -80,10 +80,9 @@ def _rows(table) -> tuple[np.ndarray, np.ndarray]:
     return a[:, 0].copy(), a[:, 1].copy()
 
 
-@functools.cache
-def emission_model():
-    """The tables of data/emissions.toml as a small tuple of floats and float tuples, the argument of
-    the compiled functions (read once; spline coefficients computed interval by interval)."""
+def _read_tables() -> dict[str, object]:
+    """data/emissions.toml as flat fields: floats and float tuples (spline coefficients interval by
+    interval, catalyst lambda columns shifted by the offset)."""
     text = resources.files("hybrid_hev.data").joinpath("emissions.toml").read_text(encoding="utf-8")
     raw = tomllib.loads(text)
     out: dict[str, object] = {k: float(v) for k, v in raw.items() if not isinstance(v, dict)}
@@ -102,5 +101,15 @@ def emission_model():
         lam, value = _rows(table)
         out[f"catalyst_{species}_lambda"] = tuple(lam + shift[species])
         out[f"catalyst_{species}_efficiency"] = tuple(value)
-    names = tuple(sorted(out))
-    return namedtuple("EmissionModel", names)(**{k: out[k] for k in names})
+    return out
+
+
+_TABLES = _read_tables()
+# one class at module level: numba's on-disk cache finds it again by name in a new process
+EmissionModel = namedtuple("EmissionModel", sorted(_TABLES))
+
+
+@functools.cache
+def emission_model() -> EmissionModel:
+    """The tables of data/emissions.toml, the argument of the compiled functions (read once)."""
+    return EmissionModel(**_TABLES)
