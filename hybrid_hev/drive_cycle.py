@@ -10,6 +10,9 @@ then one row per sample::
 
 Columns: ``time_s`` (s), exactly one of ``speed_kmh``, ``speed_mps`` or
 ``speed_mph``, and optionally ``grade`` (rise over run, 0.02 = 2 %), in any order.
+
+A comment ``# start: cold`` or ``# start: hot`` says whether the cycle starts with a cold engine and
+catalyst (the catalyst converts only after its light-off time) or warm; without it, cold.
 """
 
 from __future__ import annotations
@@ -67,6 +70,15 @@ class DriveCycle:
             )
         if np.any(np.diff(self.time_s) <= 0):
             raise CycleError(f"{self.source}: time_s is not strictly increasing; sort the samples")
+        starts = [h.split(":", 1)[1].split()[:1] for h in self.header if h.lower().startswith("start:")]
+        if any(s not in (["cold"], ["hot"]) for s in starts) or len(starts) > 1:
+            raise CycleError(f"{self.source}: the 'start:' comment must appear at most once and say 'cold' or 'hot'")
+
+    @property
+    def cold_start(self) -> bool:
+        """Whether the cycle starts with a cold engine and catalyst (``# start: cold``, the default)."""
+        return not any(h.lower().startswith("start:") and h.split(":", 1)[1].split()[:1] == ["hot"]
+                       for h in self.header)
 
     @property
     def duration_s(self) -> float:

@@ -79,6 +79,7 @@ class Result:
     lambda_calibration_runs: int = 0       # whole-cycle simulations its calibration took
     emissions_g_per_km: dict[str, float] = field(default_factory=dict)             # co, hc, nox after the catalyst
     emissions_before_cat_g_per_km: dict[str, float] = field(default_factory=dict)  # co, hc, nox engine-out
+    cold_start: bool = True                # the cycle starts cold: the catalyst converts after its light-off time
 
     def to_dict(self) -> dict:
         out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k not in ("events", "trace", "couplings")}
@@ -155,7 +156,8 @@ class Result:
             wall_time_s=sim.wall_time_s, solver=dict(sim.stats), events=sim.log, trace=trace, couplings=couplings,
             emissions_g_per_km=_per_km(x, (X_CO_TAILPIPE, X_HC_TAILPIPE, X_NOX_TAILPIPE), distance_km),
             emissions_before_cat_g_per_km=_per_km(x, (X_CO_ENGINE_OUT, X_HC_ENGINE_OUT, X_NOX_ENGINE_OUT),
-                                                  distance_km))
+                                                  distance_km),
+            cold_start=sim.cycle.cold_start)
 
 
 def _per_km(x: np.ndarray, indices: tuple[int, int, int], distance_km: float) -> dict[str, float]:

@@ -8,6 +8,7 @@ same compiled flow.
 
 from __future__ import annotations
 
+import math
 import time as _time
 from collections import defaultdict
 from collections.abc import Callable
@@ -115,7 +116,9 @@ class Simulation:
         self.strategy = strategy
         self.options = options
         self.automaton = build_automaton(strategy)
-        self.p = model_parameters(vehicle, strategy)
+        # the catalyst converts from its light-off time after a cold start, from the first instant after a hot one
+        light_off = cycle.time_s[0] + vehicle.catalyst.light_off_time_s if cycle.cold_start else -math.inf
+        self.p = model_parameters(vehicle, strategy)._replace(catalyst_light_off_time_s=float(light_off))
         self.cycle_data = np.ascontiguousarray(np.vstack([cycle.time_s, cycle.speed_mps, cycle.grade_rad]))
         preview = vehicle.driver.preview_time_s
         self.breaks = np.unique(np.concatenate([cycle.time_s, cycle.time_s - preview]))

@@ -258,3 +258,19 @@ def test_limits_are_inclusive(tmp_path):
     np.testing.assert_allclose(accelerating.grade_rad, [math.atan(0.5), -math.atan(0.5)])
     fast = load_cycle(write(tmp_path, "time_s,speed_kmh\n0,0\n100,300\n", name="b.csv"))
     assert fast.max_speed_kmh == pytest.approx(300.0)
+
+
+@pytest.mark.parametrize("name, cold", [("ftp75", True), ("udds", True), ("nedc", True), ("eudc", False),
+                                        ("hwfet", False)])
+def test_bundled_cycles_say_whether_they_start_cold(name, cold):
+    assert load_cycle(name).cold_start is cold
+
+
+def test_a_cycle_without_a_start_comment_starts_cold(ramp):
+    assert ramp.cold_start
+
+
+@pytest.mark.parametrize("lines", [("start: warm",), ("start: hot", "start: cold"), ("start:",)])
+def test_start_comment_must_say_cold_or_hot_once(lines):
+    with pytest.raises(CycleError, match="start"):
+        DriveCycle("c", [0.0, 1.0], [0.0, 0.0], [0.0, 0.0], "test", lines)

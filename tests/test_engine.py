@@ -8,6 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import hybrid_hev as hh
+from hybrid_hev.drive_cycle import DriveCycle
 from hybrid_hev.control.ecu import engine_rates, engine_unit
 from hybrid_hev.layout import N_STATE, X_FILM, X_LAMBDA_DELAY, X_LAMBDA_SENSOR, X_P_IM, X_Z_LAMBDA
 from hybrid_hev.parameters import model_parameters
@@ -246,3 +247,26 @@ def test_hybrid_emits_less_than_the_conventional_car(runs, cycle, species):
     assert 0.0 < hybrid.emissions_g_per_km[species] < ice.emissions_g_per_km[species]
     assert 0.0 < hybrid.emissions_before_cat_g_per_km[species] < ice.emissions_before_cat_g_per_km[species]
     assert ice.emissions_g_per_km[species] < ice.emissions_before_cat_g_per_km[species]  # the catalyst works
+
+
+def test_the_catalyst_converts_from_light_off_after_a_cold_start_and_at_once_after_a_hot_one():
+    """Tailpipe equals engine-out until light-off (60 s) on a cold start; a hot start converts from
+    the first second, the engine-out emissions being the same."""
+    ftp = hh.load_cycle("ftp75")
+    first = ftp.time_s <= 120.0
+    runs = {start: hh.simulate(DriveCycle("ftp75_120s", ftp.time_s[first], ftp.speed_mps[first],
+                                          ftp.grade_rad[first], "ftp75, first 120 s", (f"start: {start}",)),
+                               strategy="ice")
+            for start in ("cold", "hot")}
+    light_off = hh.load_vehicle().catalyst.light_off_time_s
+    for start, r in runs.items():
+        tr = r.trace
+        before = tr["t_s"] <= light_off
+        assert r.cold_start is (start == "cold")
+        converted = tr["co_tailpipe_kg"] < tr["co_engine_out_kg"] * (1 - 1e-9)
+        assert converted[~before].any()
+        assert bool(converted[before & (tr["t_s"] > 2.0)].any()) == (start == "hot")
+    cold, hot = runs["cold"], runs["hot"]
+    assert cold.emissions_before_cat_g_per_km == pytest.approx(hot.emissions_before_cat_g_per_km, rel=1e-12)
+    for species in ("co", "hc", "nox"):
+        assert hot.emissions_g_per_km[species] < cold.emissions_g_per_km[species]
