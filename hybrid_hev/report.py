@@ -108,6 +108,10 @@ def _header(result: Result, vehicle: str | None) -> Panel:
                      f"backend {result.backend}{lam}", title="hybrid_hev run")
 
 
+def _species(per_km: dict[str, float]) -> str:
+    return " / ".join(f"{per_km[k]:.3f}" for k in ("co", "hc", "nox"))
+
+
 def _summary(result: Result) -> Table:
     t = Table(show_header=False, box=None, pad_edge=False)
     t.add_column(style="cyan")
@@ -123,6 +127,9 @@ def _summary(result: Result) -> Table:
         ("clutch dissipated energy", f"{result.clutch_dissipated_energy_j:.1f} J (slip {result.clutch_slip_energy_j:.1f}"
                                      f" + lock-up {result.clutch_lockup_loss_j:.2f})"),
         ("synchronizer losses", f"{result.synchronizer_loss_j:.1f} J"),
+        ("CO / HC / NOx after catalyst", f"{_species(result.emissions_g_per_km)} g/km "
+                                         f"({'cold' if result.cold_start else 'hot'} start)"),
+        ("CO / HC / NOx before catalyst", f"{_species(result.emissions_before_cat_g_per_km)} g/km"),
         ("speed error RMS / max", f"{result.speed_rmse_kmh:.3f} / {result.speed_max_error_kmh:.3f} km/h"),
         ("energy ledger residual", f"{result.energy_residual_j:.1f} J ({result.energy_residual_pct:.4f} %)"),
         ("events", f"{len(result.events)}"),

@@ -202,3 +202,13 @@ def test_compare_plain_has_no_escape_codes_on_a_terminal(monkeypatch, capsys):
     assert main(["compare", "eudc", "--plain"]) == 0
     out = capsys.readouterr().out
     assert not ESCAPE.search(out) and "Table 3.2 clutch couplings" in out
+
+
+def test_summary_gives_the_emissions_before_and_after_the_catalyst_and_the_start(results):
+    r = results["hybrid"]
+    text = render(r, 100)
+    after = " / ".join(f"{r.emissions_g_per_km[k]:.3f}" for k in ("co", "hc", "nox"))
+    before = " / ".join(f"{r.emissions_before_cat_g_per_km[k]:.3f}" for k in ("co", "hc", "nox"))
+    start = "cold" if r.cold_start else "hot"
+    assert re.search(rf"CO / HC / NOx after catalyst +{re.escape(after)} g/km \({start} start\)", text)
+    assert re.search(rf"CO / HC / NOx before catalyst +{re.escape(before)} g/km", text)
