@@ -183,9 +183,15 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
                              / FLARE_RAMP_NM, 0.0), 1.0)
             w_target = w_in - direction * 2.0 * p.clutch_actuation_lock_slip_rad_s + direction * excess \
                 * FLARE_SPEED_RAD_S
-            if direction > 0.0 or (in_gear and w_in < p.supervisor_decouple_speed_rad_s):
-                # below the decouple speed the clutch cannot lock: the engine drives the slip either way
-                w_target = max(p.engine_launch_speed_rad_s, w_target)
+            # below the decouple speed the clutch cannot lock: the engine drives the slip either way at
+            # its launch speed; above it the engine holds the launch speed while the driver asks for
+            # traction, and lets the slip close (for engine braking) as the demand falls to zero
+            hold = 0.0
+            if in_gear and w_in < p.supervisor_decouple_speed_rad_s:
+                hold = 1.0
+            elif direction > 0.0:
+                hold = min(max(f_demand / p.clutch_actuation_launch_demand_n, 0.0), 1.0)
+            w_target += hold * max(p.engine_launch_speed_rad_s - w_target, 0.0)
         elif mode == MODE_HYBRID or mode == MODE_CHARGING or mode == MODE_ICE:
             w_target = max(p.engine_idle_speed_rad_s, w_in)
         else:

@@ -72,6 +72,7 @@ class ClutchActuation:
     sync_timeout_s: float = _nonnegative()
     engine_reserve: float = _positive(max=1.0)
     split_limit: float = _positive(max=1.0)
+    launch_demand_n: float = _positive()
 
 
 @dataclass(frozen=True)

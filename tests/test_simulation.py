@@ -164,6 +164,27 @@ def test_no_slip_reversal_right_after_the_anti_stall_slip_begins(run, cycle, str
     assert not quick
 
 
+def test_a_slip_without_traction_above_the_decouple_speed_closes_for_engine_braking():
+    """NEDC, ICE car: after the 1->2 shift at t = 14 s the clutch slips to keep the engine above idle,
+    and the ECE's 15 km/h cruise follows with the driver asking for no traction. The engine then no
+    longer holds its launch speed against the driver (it did, and the clutch pushed the car at its
+    kiss torque for 8 s, locking or not by a grazing slip): the slip closes within 3 s at every
+    tolerance, and the clutch stays locked through the cruise."""
+    nedc = hh.load_cycle("nedc")
+    first = nedc.time_s <= 30.0
+    cycle = hh.DriveCycle("nedc_30s", nedc.time_s[first], nedc.speed_mps[first], nedc.grade_rad[first],
+                          "nedc, first 30 s", ())
+    for rtol in (1e-4, 1e-6):
+        r = hh.simulate(cycle, strategy="ice", options=hh.SimulationOptions(rtol=rtol))
+        clutch = [e for e in r.events if e.kind == "clutch" and 14.0 < e.t < 23.0]
+        slip = next(e for e in clutch if e.label == "slip to keep the engine above idle")
+        lock = next(e for e in clutch if e.t > slip.t)
+        assert lock.target == "ice/locked" and lock.t - slip.t < 3.0, (rtol, lock.t, lock.label)
+        t = r.trace["t_s"]
+        cruise = (t > lock.t) & (t < 22.0)
+        assert np.all(r.trace["clutch"][cruise] == CLUTCH_LOCKED)
+
+
 # --- energy ledger: work in = losses + stored change -----------------------------------------------
 
 @pytest.mark.parametrize("cycle, strategy", DRIVING)
