@@ -7,9 +7,10 @@ Clutch in the clutch-on modes (AMT behaviour, documented in docs/modes.md):
   otherwise the clutch slips (launch, or after the synchronization timeout);
 - slipping locks when the slip reverses and the torque needed to stay locked is within T_fmax (and,
   in gear, the input shaft turns above the decouple speed), else the slip reverses direction; a slip
-  that reverses again within the stiction window is sticking and locks above idle; a locked
-  clutch breaks away when that torque exceeds T_fmax, and slips when the input shaft falls below idle
-  under traction (the engine is held above idle: hysteresis between idle and the decouple speed);
+  that reverses again within the stiction window is sticking and locks between idle and the decouple
+  speed; a locked clutch breaks away when that torque exceeds T_fmax, and slips when the input shaft
+  falls below idle under traction (the engine is held above idle: hysteresis between idle and the
+  decouple speed);
 - every shift opens the clutch and re-engages it after the synchronizer has engaged the new gear.
 """
 
@@ -111,8 +112,11 @@ def _clutch_edges(mode: Mode) -> list[Edge]:
         e(s, o, "release for shift", 100, (), None, _shifting, "shift in progress"),
         e(s, s, "slip reversal (engine held above idle)", 104, (slip_reversed, must_decouple),
           resets.reverse_slip, _in_gear, "in gear"),
-        e(s, k, "lock-up (sticking above idle)", 101, (slip_reversed, reversed_just_now, lock_holds, above_idle),
-          resets.lock_clutch, _in_gear, "in gear"),
+        # above the decouple speed the plain lock-up fires first (same priority, listed first): the sticking
+        # lock-up is the band between idle and the decouple speed, where only the conventional car slips
+        e(s, k, "lock-up (sticking above idle)", 101,
+          (slip_reversed, reversed_just_now, lock_holds, above_idle, must_decouple), resets.lock_clutch, _in_gear,
+          "in gear"),
         e(s, o, "release (anti-stall)", 103, (no_traction, must_decouple), resets.await_engagement,
           _in_gear, "in gear"),
         e(k, o, "release for shift", 100, (), resets.await_engagement, _shifting, "shift in progress"),

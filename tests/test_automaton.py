@@ -4,11 +4,13 @@ import importlib.util
 from pathlib import Path
 
 import networkx as nx
+import numpy as np
 import pytest
 
 from hybrid_hev.automaton import powertrain_location
-from hybrid_hev.layout import CLUTCH_OPEN
-from hybrid_hev.supervisor import STRATEGIES, STRATEGY_MODES, build_automaton
+from hybrid_hev.layout import CLUTCH_OPEN, D_GEAR, N_DISCRETE, N_MEMORY, Q_SLIP_REVERSED_AT, Q_SLIP_SIGN, S_TIME, S_W_IN
+from hybrid_hev.parameters import load_vehicle, model_parameters
+from hybrid_hev.supervisor import STRATEGIES, STRATEGY_MODES, build_automaton, must_decouple
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -76,3 +78,75 @@ def test_rule_tables_in_docs_match_the_automaton():
     text = (ROOT / "docs" / "modes.md").read_text(encoding="utf-8")
     documented = text.split(module.MARKER, 1)[1].strip()
     assert documented == module.generated_tables().strip(), "run: python docs/generate_modes.py"
+
+
+def _random_points(strategy: str, n: int, seed: int):
+    """``n`` (params, q, d, signals) points in gear, every signal drawn near the thresholds the guards
+    compare it with (or anywhere in its range), so that each guard term is positive about half the time."""
+    rng = np.random.default_rng(seed)
+    params = model_parameters(load_vehicle(), strategy)
+    a = build_automaton(strategy)
+    conditions = {c for e in list(a.edges) + [d for d, _ in a.dominated] for c in e.conditions}
+    for _ in range(n):
+        q = rng.uniform(0.0, 2.0, N_MEMORY)
+        q[Q_SLIP_SIGN] = rng.choice([-1.0, 0.0, 1.0])
+        d = np.zeros(N_DISCRETE, dtype=np.int64)
+        d[D_GEAR] = rng.integers(1, 6)
+        sig = rng.uniform(-300.0, 300.0, 16)
+        sig[S_TIME] = rng.uniform(0.0, 3.0)
+        for c in sorted(conditions, key=lambda c: rng.random()):
+            threshold = c.threshold(params, q, d)
+            if np.isfinite(threshold) and rng.random() < 0.5:
+                sig[c.signal] = threshold + rng.normal(0.0, 0.01 * max(abs(threshold), 1.0))
+        yield params, q, d, sig
+
+
+def _holds(conditions, params, q, d, sig) -> bool:
+    return all(c.sign * (sig[c.signal] - c.threshold(params, q, d)) > 0.0 for c in conditions)
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_a_left_out_edge_never_holds_without_the_edge_that_fires_first(strategy):
+    """Each dominated edge is left out rightly: wherever its guard holds, the guard of the higher-priority
+    edge named for it holds too (the implications between thresholds are those the validation ensures)."""
+    a = build_automaton(strategy)
+    kept = {id(e) for e in a.edges}
+    assert all(id(first) in kept and id(dead) not in kept for dead, first in a.dominated)
+    checked = 0
+    for point in _random_points(strategy, 3000, seed=1):
+        for dead, first in a.dominated:
+            if _holds(dead.conditions, *point):
+                checked += 1
+                assert _holds(first.conditions, *point), (dead.name, first.name)
+    assert checked > 0 or not a.dominated
+
+
+def test_sticking_lock_up_is_left_out_where_the_em_takes_over_below_the_decouple_speed():
+    """A slip sticks between idle and the decouple speed; in the hybrid's engine modes the EM takes over
+    there, so only the conventional car keeps the sticking lock-up."""
+    dead = {(d.source, d.label): f.label for d, f in build_automaton("hybrid").dominated}
+    for mode in ("ice", "hybrid", "charging"):
+        assert dead[(f"{mode}/slipping", "lock-up (sticking above idle)")] == "input shaft too slow for the ICE"
+    ice = build_automaton("ice")
+    assert not ice.dominated
+    assert any(e.label == "lock-up (sticking above idle)" for e in ice.edges)
+
+
+def test_above_the_decouple_speed_the_plain_lock_up_fires_where_a_slip_would_stick():
+    """Limiting the sticking lock-up to the band below the decouple speed changes nothing: above it, the
+    plain lock-up (same priority, listed first) holds wherever the sticking guard without that limit does."""
+    ice = build_automaton("ice")
+    slipping = [e for e in ice.edges if e.source == "ice/slipping"]
+    plain = next(e for e in slipping if e.label == "lock-up")
+    sticking = next(e for e in slipping if e.label == "lock-up (sticking above idle)")
+    assert plain.priority == sticking.priority and slipping.index(plain) < slipping.index(sticking)
+    assert must_decouple in sticking.conditions
+    unlimited = [c for c in sticking.conditions if c is not must_decouple]
+    checked = 0
+    for params, q, d, sig in _random_points("ice", 3000, seed=2):
+        q[Q_SLIP_REVERSED_AT] = sig[S_TIME] - 5e-4  # within the stiction window
+        if _holds(unlimited, params, q, d, sig) and not _holds([must_decouple], params, q, d, sig) \
+                and sig[S_W_IN] != must_decouple.threshold(params, q, d):
+            checked += 1
+            assert _holds(plain.conditions, params, q, d, sig)
+    assert checked > 0
