@@ -199,16 +199,16 @@ def test_engine_start_is_logged_after_the_transition_that_starts_it():
 
 
 def test_sticking_slip_below_the_decouple_speed_locks():
-    """Regression (found by test_conventional_car_invariants in a heavier car; with the bundled spin
-    losses reproduced by the bundled mass, rolling resistance 0.0115 and a launch to 8 m/s): in gear 2
-    the engine, held above idle by slipping, met a slip that friction drove back to zero from both
-    sides below the decouple speed. The slip reversed every 30-60 us until ChatteringError; now the
-    second reversal within the stiction window locks the clutch."""
-    cycle = DriveCycle("hard launch", [0.0, 1.0, 3.8, 10.8, 13.8], [0.0, 0.0, 8.0, 0.0, 0.0], [0.0] * 5,
+    """Regression (found by test_conventional_car_invariants in a heavier car; with the mean value engine
+    reproduced by the bundled car crawling at up to 6 km/h in first gear): the engine, held above idle by
+    slipping, met a slip that friction drove back to zero from both sides below the decouple speed. The
+    slip reversed every 30-60 us until ChatteringError; now the second reversal within the stiction
+    window locks the clutch."""
+    cycle = DriveCycle("crawl", [0.0, 1.0, 4.0, 11.0, 14.0], [0.0, 0.0, 6.0 / 3.6, 0.0, 0.0], [0.0] * 5,
                        "synthetic", ())
-    vehicle = hh.load_vehicle().replace(**{"vehicle.mass_kg": 1500.0, "vehicle.rolling_resistance": 0.0115})
-    r = _run(cycle, vehicle, "ice")
+    r = _run(cycle, hh.load_vehicle(), "ice")
     labels = [e.label for e in r.events]
     assert "lock-up (sticking above idle)" in labels
     assert labels.count("slip reversal (engine held above idle)") == 1
+    assert labels.index("slip reversal (engine held above idle)") < labels.index("lock-up (sticking above idle)")
     check_invariants(r, "ice")
