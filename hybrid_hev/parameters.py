@@ -73,6 +73,7 @@ class ClutchActuation:
     engine_reserve: float = _positive(max=1.0)
     split_limit: float = _positive(max=1.0)
     launch_demand_n: float = _positive()
+    lock_hysteresis: float = _fraction(max=0.5)
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ Clutch in the clutch-on modes (AMT behaviour, documented in docs/modes.md):
 - ``open`` there means *engagement pending*: during a shift, or while the engine matches speeds;
 - engaging with |slip| <= lock_slip locks at once (momentum-conserving reset, loss logged);
   otherwise the clutch slips (launch, or after the synchronization timeout);
-- slipping locks when the slip reverses and the torque needed to stay locked is within T_fmax (and,
-  in gear, the input shaft turns above the decouple speed), else the slip reverses direction; a slip
+- slipping locks when the slip reverses and the torque needed to stay locked is a hysteresis below
+  T_fmax (and, in gear, the input shaft turns above the decouple speed), else the slip reverses; a slip
   that reverses again within the stiction window is sticking and locks between idle and the decouple
   speed; a locked clutch breaks away when that torque exceeds T_fmax, and slips when the input shaft
   falls below idle under traction (the engine is held above idle: hysteresis between idle and the
@@ -60,7 +60,13 @@ sync_timed_out = Condition(S_TIME, ">", lambda p, q, d: q[Q_PENDING_SINCE] + p.c
                            "engagement pending + sync_timeout")
 # a deadband keeps integration error near zero slip from reading as a reversal
 slip_reversed = Condition(S_SLIP_DIRECTED, "<", lambda p, q, d: -SLIP_DEADBAND_RAD_S, "-slip deadband")
-lock_holds = Condition(S_LOCK_MARGIN, ">", lambda p, q, d: 0.0, "0")
+# a slipping clutch locks only with the torque to stay locked a hysteresis below T_fmax; a locked one
+# breaks away above T_fmax (lock_exceeded): ringing of the driveline near the limit cannot lock and
+# break the clutch away at every crossing of the slip
+lock_holds = Condition(S_LOCK_MARGIN, ">", lambda p, q, d: p.clutch_actuation_lock_hysteresis * p.clutch_max_torque_nm,
+                       "lock_hysteresis x T_fmax")
+lock_short = Condition(S_LOCK_MARGIN, "<", lambda p, q, d: p.clutch_actuation_lock_hysteresis * p.clutch_max_torque_nm,
+                       "lock_hysteresis x T_fmax")
 reversed_just_now = Condition(S_TIME, "<", lambda p, q, d: q[Q_SLIP_REVERSED_AT] + STICTION_WINDOW_S,
                               "last slip reversal + stiction window")
 lock_exceeded = Condition(S_LOCK_MARGIN, "<", lambda p, q, d: 0.0, "0")
@@ -96,7 +102,7 @@ def _clutch_edges(mode: Mode) -> list[Edge]:
         e(o, s, "engage by slipping (sync timeout)", 102, (sync_timed_out, unmatched, fast_enough_if_in_gear),
           resets.begin_slip, _settled, "no shift in progress"),
         e(s, k, "lock-up", 101, (slip_reversed, lock_holds, lock_speed_if_in_gear), resets.lock_clutch),
-        e(s, s, "slip reversal (torque above T_fmax)", 102, (slip_reversed, lock_exceeded), resets.reverse_slip),
+        e(s, s, "slip reversal (torque above T_fmax)", 102, (slip_reversed, lock_short), resets.reverse_slip),
         e(k, s, "break-away", 101, (lock_exceeded,), resets.break_away),
     ]
     if mode.number in _STANDSTILL_MODES:

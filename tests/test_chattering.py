@@ -71,3 +71,25 @@ def test_instant_limit_applies_when_the_zeno_window_is_looser():
     assert "state: " in message and "SOC = " in message
     assert sim.t < LAUNCH.time_s[1]
     assert len(sim.log) <= 40 + 2
+
+
+@pytest.mark.parametrize("torque_nm", [30.0, 60.0])
+def test_a_clutch_at_its_limit_slips_at_capacity_instead_of_locking_and_breaking_away(torque_nm):
+    """A conventional clutch far below the engine's torque (30 and 60 N m against about 170 N m) on
+    EUDC and the first 300 s of FTP-75: a slip closed near T_fmax while the driveline rang, so a lock
+    that held at the crossing broke away within microseconds, 100 times in 10 ms (ChatteringError).
+    With the lock hysteresis the clutch locks only with the torque to stay locked 5 % below T_fmax,
+    and otherwise slips on: the runs finish and the energy ledger closes. Some locks still break away
+    within a millisecond (a lock-up at matched speeds from open does not ask whether the lock would
+    hold, and the engine's torque steps from speed to torque control), but not most."""
+    ftp = hh.load_cycle("ftp75")
+    first = ftp.time_s <= 300.0
+    cycles = (hh.load_cycle("eudc"), DriveCycle("ftp75_300s", ftp.time_s[first], ftp.speed_mps[first],
+                                               ftp.grade_rad[first], "ftp75, first 300 s", ()))
+    vehicle = hh.load_vehicle().replace(**{"clutch.conventional.max_torque_nm": torque_nm})
+    for cycle in cycles:
+        r = hh.simulate(cycle, vehicle, strategy="ice")
+        clutch = [e for e in r.events if e.kind == "clutch"]
+        held = [b.t - a.t for a, b in zip(clutch, clutch[1:]) if a.target.endswith("/locked")]
+        assert r.clutch_couplings > 0 and sum(h > 1e-3 for h in held) > 0.7 * len(held), cycle.name
+        assert abs(r.energy_residual_pct) < 0.1
