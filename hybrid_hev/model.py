@@ -9,6 +9,11 @@ gearbox output shaft with propeller-shaft inertia (O), final drive (F), wheels w
 A locked clutch joins E and I, an engaged gear joins I and O (w_in = i_t w_t); joined bodies share one
 acceleration from the summed torques over the summed reflected inertias (eq. 2.2-2.7). Two flexible
 shafts connect O-F (propeller, 2.11) and F-W (drive shaft, 2.13).
+
+Compiled for speed: the package's compiled functions use numba's ``error_model="numpy"`` (a division
+by zero gives inf or nan, which the simulation reports as a non-finite state, instead of raising), and
+the larger callees of the flow are inlined. The flow then has no exception exits, which lets numba
+prune most of the reference counting (atomic operations) of the arrays it handles.
 """
 
 import numba as nb
@@ -40,7 +45,7 @@ FLARE_SPEED_RAD_S = 30.0  # engine flare above the input shaft when the clutch c
 FLARE_RAMP_NM = 20.0      # excess request over which the flare builds up (keeps the flow continuous)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     """Fill dxdt (state derivative), sig (guard signals) and aux (trace outputs) at time t [s]."""
     mode = d[D_MODE]

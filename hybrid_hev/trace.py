@@ -67,7 +67,7 @@ class TraceRows:
         return self._blocks[0]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _auxiliary(ts, xs, ds, qs, p, data):
     n = ts.shape[0]
     out = np.empty((n, N_AUX))

@@ -10,7 +10,7 @@ demand continuous where the sampled cycle has kinks.
 import numba as nb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def demanded_acceleration(v_ref, v_ahead, preview_time, v, integral, gain):
     """a_cmd = (v_ref(t + tau) - v_ref(t)) / tau + K_p (v_ref - v) + integral [m/s^2]."""
     a = gain * (v_ref - v) + integral
@@ -19,7 +19,7 @@ def demanded_acceleration(v_ref, v_ahead, preview_time, v, integral, gain):
     return a
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def integral_rate(v_ref, v, integral, gain, limit, antiwindup_time, frozen):
     """d(integral)/dt = K_i (v_ref - v) - (integral - clip(integral, -limit, limit)) / T_aw [m/s^3]:
     back-calculation anti-windup, continuous in the state; zero while frozen (a discrete condition)."""

@@ -20,7 +20,7 @@ import numba as nb
 _BISECTIONS = 8  # then one secant step inside the final bracket
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def electrochemical_power(t_em, w, resistance, torque_constant, u_oc, r_bat):
     """P_ech [W] drawn from the battery to give EM torque t_em [N m] at speed w [rad/s]."""
     i = t_em / torque_constant
@@ -33,7 +33,7 @@ def electrochemical_power(t_em, w, resistance, torque_constant, u_oc, r_bat):
     return u_oc * (u_oc - math.sqrt(disc)) / (2.0 * r_bat)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def electrochemical_power_slope(t_em, w, resistance, torque_constant, u_oc, r_bat):
     """dP_ech / dT_em [W/(N m)]."""
     dp_el = w + 2.0 * resistance * t_em / (torque_constant * torque_constant)
@@ -47,14 +47,14 @@ def electrochemical_power_slope(t_em, w, resistance, torque_constant, u_oc, r_ba
     return u_oc / math.sqrt(disc) * dp_el
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def hamiltonian(t_ice, t_req, w, lam, t_zero_fuel, eta, resistance, torque_constant, u_oc, r_bat):
     """H = P_fuel + lambda P_ech [W] for the split (t_ice, t_req - t_ice); P_fuel = (t_ice + t_zero_fuel) w / eta."""
     p_fuel = (t_ice + t_zero_fuel) * w / eta
     return p_fuel + lam * electrochemical_power(t_req - t_ice, w, resistance, torque_constant, u_oc, r_bat)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, t_zero_fuel, eta, resistance,
                torque_constant, u_oc, r_bat):
     """(T_ICE, T_em) [N m] minimising H at input-shaft speed w with both torques within their limits.

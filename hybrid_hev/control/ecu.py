@@ -37,19 +37,19 @@ from ..physics.engine import (
 from ..physics.fuel_film import film_flows
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def throttle_command(torque_request, speed, e):
     """Throttle u in [0, 1] for the brake torque request [N m] at engine speed [rad/s]."""
     return throttle_for_pressure(steady_pressure_for(torque_request, speed, e), speed, e)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def firing_share(indicated_request, e):
     """Share of firing cylinders [0, 1]: fuel cut when the indicated torque request [N m] is not positive."""
     return min(max(indicated_request / e.fuel_cut_band_nm, 0.0), 1.0)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def compensated_injection(desired, film_mass, e):
     """Injected fuel [kg/s] for the fuel the cylinders should get [kg/s], given the wall film [kg]."""
     c = e.film_compensation
@@ -57,7 +57,7 @@ def compensated_injection(desired, film_mass, e):
     return max((desired - c * film_mass / e.film_time_constant_s) / (1.0 - c * x_f), 0.0)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def exhaust_lambda(air_flow, fuel_flow, e):
     """Air/fuel equivalence ratio of the exhaust (eq. 2.23-2.24), capped at the sensor's lean limit [-]."""
     lam_max = e.lambda_sensor_range[1]
@@ -67,7 +67,7 @@ def exhaust_lambda(air_flow, fuel_flow, e):
     return air_flow / stoich_fuel
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def engine_rates(x, throttle, share, speed, running, e, dxdt):
     """Rates of the manifold, the fuel film, the lambda sensor and the lambda controller into dxdt;
     returns (cylinder air m_ac, injected fuel m_fi, fuel into the cylinders m_fc [kg/s], lambda [-]).
@@ -101,7 +101,7 @@ def engine_rates(x, throttle, share, speed, running, e, dxdt):
     return m_ac, m_fi, m_fc, lam
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def engine_unit(x, torque_request, air_request, speed, running, e, dxdt):
     """The engine under its control unit for a brake torque request [N m], the throttle opened for
     max(request, air_request) [N m] (a torque reserve): MVEM rates into dxdt; returns (brake torque
@@ -117,7 +117,7 @@ def engine_unit(x, torque_request, air_request, speed, running, e, dxdt):
     return torque, throttle, share, m_ac, m_fi, m_fc, lam, losses
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def available_torque(x, speed, e):
     """Brake torque [N m] the engine gives now with every cylinder firing and best ignition: the fuel
     arriving from the injectors and the film for the present air charge, minus friction and pumping."""

@@ -8,13 +8,13 @@ the throttle map). Anti-windup by back-calculation (Astrom & Hagglund 2006): dz/
 import numba as nb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def speed_control_torque(w_target, w, load_torque, integral, kp):
     """Brake torque the engine is asked for [N m]."""
     return load_torque + kp * (w_target - w) + integral
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def speed_control_integral_rate(w_target, w, ki, t_command, t_delivered, antiwindup_time):
     """dz/dt [N m/s] with back-calculation of the saturation t_command -> t_delivered [N m]."""
     return ki * (w_target - w) + (t_delivered - t_command) / antiwindup_time

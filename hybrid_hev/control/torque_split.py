@@ -10,7 +10,7 @@ from ..layout import (MODE_BRAKING, MODE_CHARGING, MODE_COASTING, MODE_ELECTRIC,
                       MODE_STANDSTILL_CHARGING)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def split_torque(mode, t_req, t_em_max, t_charge):
     """(ICE torque request, EM torque request) [N m] at the input shaft for mode and demand T_req
     (every mode but hybrid)."""

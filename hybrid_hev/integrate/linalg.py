@@ -3,7 +3,7 @@
 import numba as nb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def lu_factor(a, piv):
     """Factor the square matrix ``a`` in place (L unit lower, U upper); row swaps in ``piv``.
     Returns False if the matrix is singular."""
@@ -33,7 +33,7 @@ def lu_factor(a, piv):
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def lu_solve(lu, piv, b):
     """Solve in place for the factorization of :func:`lu_factor`; ``b`` (length n) is overwritten."""
     n = lu.shape[0]

@@ -13,7 +13,7 @@ from ..model import evaluate
 from . import rosenbrock
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def advance(t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr, g_nterm, rtol, atol, n_dyn, h_init,
             h_max, guard_dt, event_tol, jac_every, out_dt, out_next, out_t, out_x, out_n0):
     """:func:`rosenbrock.advance` of :func:`hybrid_hev.model.evaluate`; same arguments after the model,

@@ -45,7 +45,7 @@ _N_SIG = 16
 _N_AUX = 16
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def guard_values(sig, g_index, g_sign, g_thr, g_nterm, out):
     """Value of every guard: min over its terms of sign * (signal - threshold)."""
     for e in range(g_nterm.shape[0]):
@@ -57,7 +57,7 @@ def guard_values(sig, g_index, g_sign, g_thr, g_nterm, out):
         out[e] = g
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def dense(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t, out):
     """Continuous extension of the step [t0, t0 + h] at t (second order).
 
@@ -74,7 +74,7 @@ def dense(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t, out):
         out[i] = y0[i] + h * (s * f0[i] + s * s * (f_mid[i] - f0[i]))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _write_samples(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t_until, out_dt, out_next, out_t, out_x, out_n, work):
     """Write dense-output samples at out_next, out_next + out_dt, ... up to t_until; returns
     (rows written so far, next sample time)."""
@@ -87,7 +87,7 @@ def _write_samples(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t_until, out_dt, out_nex
     return out_n, out_next
 
 
-@nb.njit(inline="always")
+@nb.njit(inline="always", error_model="numpy")
 def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr, g_nterm,
             rtol, atol, n_dyn, h_init, h_max, guard_dt, event_tol, jac_every,
             out_dt, out_next, out_t, out_x, out_n0):

@@ -7,13 +7,13 @@ import numba as nb
 from .tables import interp_linear
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def open_circuit_voltage(soc, max_voltage, ocv_soc, ocv_factor):
     """U_oc = U_max f(SOC) [V] (eq. 2.17 with EM_cmd = 1)."""
     return max_voltage * interp_linear(ocv_soc, ocv_factor, soc)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def current_for_power(power, u_oc, resistance):
     """Battery current [A], discharge positive, that delivers terminal power [W]:
     U_oc i - R i^2 = P. Above the deliverable maximum U_oc^2 / 4R it saturates there."""

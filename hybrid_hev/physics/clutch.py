@@ -3,7 +3,7 @@
 import numba as nb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def slipping_torque(slip_speed, capacity):
     """T_cl = sgn(w_ICE - w_in) T_capacity [N m] (eq. 2.8 with the actuator's capacity).
 
@@ -17,7 +17,7 @@ def slipping_torque(slip_speed, capacity):
     return 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def engagement_capacity(torque_request, slip_speed, kiss_torque, max_torque, engine_available):
     """Capacity the actuator clamps while slipping [N m]: the kiss-point torque plus the part of the
     requested clutch torque [N m] that a clutch slipping in this direction can pass (sgn(slip) T_req > 0),
@@ -33,7 +33,7 @@ def engagement_capacity(torque_request, slip_speed, kiss_torque, max_torque, eng
     return c if c < max_torque else max_torque
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def dissipated_power(clutch_torque, slip_speed):
     """P_cl = T_cl (w_ICE - w_in) [W] (eq. 2.9); non-negative while slipping."""
     return clutch_torque * slip_speed

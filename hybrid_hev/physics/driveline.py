@@ -8,13 +8,13 @@ gearbox output and the final-drive pinion, which turns i_f times faster than the
 import numba as nb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def shaft_torque(stiffness, damping, twist, twist_rate):
     """T = k theta + c d(theta)/dt [N m] (eq. 2.11 and 2.13)."""
     return stiffness * twist + damping * twist_rate
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def coupled_speed(inertia_a, speed_a, inertia_b, speed_b, ratio):
     """Common speed of body b after a momentum-conserving coupling with body a through a ratio.
 

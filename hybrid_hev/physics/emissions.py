@@ -32,13 +32,13 @@ _PERCENT = 1e-2
 _PER_MILLE = 1e-3
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def clip_lambda(lam, em):
     """Lambda held inside the tables' window [lambda_min + offset, lambda_max - offset] [-]."""
     return min(max(lam, em.lambda_min + em.offset), em.lambda_max - em.offset)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def engine_out(lam, em):
     """Before-catalyst (H2 [mole fraction], CO [vol %], NOx [vol per mille], HC [vol per mille],
     O2 [mole fraction]) at lambda, as the appendix's ``emissions`` returns them."""
@@ -51,7 +51,7 @@ def engine_out(lam, em):
     return h2, co, nox, hc, o2
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def catalyst_efficiencies(lam, em):
     """Catalyst conversion efficiencies (CO, NOx, HC) [-] at lambda."""
     lam = clip_lambda(lam, em)
@@ -60,7 +60,7 @@ def catalyst_efficiencies(lam, em):
             interp_linear_short(em.catalyst_hc_lambda, em.catalyst_hc_efficiency, lam))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def species_mass_flows(lam, exhaust_flow, lit_off, em):
     """Mass flows [kg/s] of (CO, NOx, HC) before and after the catalyst for the exhaust mass flow
     m_air + m_fuel [kg/s]; the catalyst converts only once ``lit_off``."""

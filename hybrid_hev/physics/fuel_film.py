@@ -8,7 +8,7 @@ A fraction X of the injected fuel m_fi lands on the port walls and evaporates wi
 import numba as nb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def film_flows(injected, film_mass, fraction, time_constant):
     """(fuel into the cylinders m_fc [kg/s], dm_film/dt [kg/s])."""
     evaporating = film_mass / time_constant

@@ -3,7 +3,7 @@
 import numba as nb
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def current_limit(speed, max_current, max_power, torque_constant):
     """Largest current magnitude [A] allowed by the current and power limits at speed [rad/s]."""
     w = abs(speed)
@@ -12,7 +12,7 @@ def current_limit(speed, max_current, max_power, torque_constant):
     return max_current
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def current_controller_voltage(i_ref, i, speed, resistance, inductance, back_emf, bandwidth, u_available):
     """Inverter voltage [V]: back-EMF and resistive feed-forward plus proportional current feedback,
     giving a first-order current response with the loop bandwidth [rad/s]; clipped to the battery."""
@@ -24,7 +24,7 @@ def current_controller_voltage(i_ref, i, speed, resistance, inductance, back_emf
     return u
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def current_derivative(u, i, speed, resistance, inductance, back_emf):
     """di/dt [A/s] from eq. 2.15."""
     return (u - resistance * i - back_emf * speed) / inductance

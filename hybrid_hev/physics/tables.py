@@ -4,7 +4,7 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def interp_linear(xs, ys, x):
     """Linear interpolation in the table (xs increasing), held constant outside it."""
     n = xs.shape[0]
@@ -17,7 +17,7 @@ def interp_linear(xs, ys, x):
     return ys[k] + w * (ys[k + 1] - ys[k])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def cycle_reference(cycle, t):
     """Reference speed [m/s] and road angle [rad] at time t [s], linear between samples.
 
@@ -26,7 +26,7 @@ def cycle_reference(cycle, t):
     return interp_linear(cycle[0], cycle[1], t), interp_linear(cycle[0], cycle[2], t)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _interval(xs, x):
     """k with xs[k] <= x < xs[k + 1], clamped to 0 .. len(xs) - 2 (xs increasing, a tuple or an array)."""
     k = 0
@@ -35,7 +35,7 @@ def _interval(xs, x):
     return k
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def interp_linear_short(xs, ys, x):
     """Linear interpolation in a short table (tuples), held constant outside it."""
     if x <= xs[0]:
@@ -46,7 +46,7 @@ def interp_linear_short(xs, ys, x):
     return ys[k] + (x - xs[k]) / (xs[k + 1] - xs[k]) * (ys[k + 1] - ys[k])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def interp_piecewise_cubic(breaks, coefficients, x):
     """Piecewise cubic c0 s^3 + c1 s^2 + c2 s + c3 with s = x - breaks[k] on [breaks[k], breaks[k + 1]];
     ``coefficients`` holds (c0, c1, c2, c3) of each interval in turn (scipy's PPoly.c, transposed and
