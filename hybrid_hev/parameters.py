@@ -421,12 +421,18 @@ def _flatten(obj, prefix: str, out: dict) -> None:
         if dataclasses.is_dataclass(value):
             _flatten(value, name + "_", out)
         elif isinstance(value, tuple):
-            out[name] = np.asarray(value, dtype=np.float64)
+            out[name] = _floats(value)
         elif isinstance(value, (int, float, bool)):
             out[name] = float(value)
 
 
 _RPM = math.pi / 30.0
+
+
+def _floats(values) -> tuple[float, ...]:
+    """A short table as a tuple of floats: the compiled flow reads it without the atomic reference
+    counting that each array in the parameter tuple costs at every call."""
+    return tuple(float(v) for v in values)
 
 
 def _model_values(params: VehicleParameters, strategy: str) -> dict[str, Any]:
@@ -439,15 +445,16 @@ def _model_values(params: VehicleParameters, strategy: str) -> dict[str, Any]:
     flat["clutch_inertia_kgm2"] = clutch.inertia_kgm2
     for key in [k for k in flat if k.endswith("_rpm")]:
         flat[key.removesuffix("_rpm") + "_rad_s"] = flat.pop(key) * _RPM
-    flat["gearbox_ratios"] = np.concatenate(([0.0], params.gearbox.ratios))
-    flat["gearbox_gear_inertias_kgm2"] = np.concatenate(([0.0], params.gearbox.gear_inertias_kgm2))
+    flat["gearbox_ratios"] = _floats((0.0, *params.gearbox.ratios))
+    gear_inertias = np.concatenate(([0.0], params.gearbox.gear_inertias_kgm2))
+    flat["gearbox_gear_inertias_kgm2"] = _floats(gear_inertias)
     # derived: output-shaft body of eq. 2.2 per gear (J_t + J_gear + J_p), and the car at the wheels
-    flat["gearbox_output_body_inertias_kgm2"] = (params.gearbox.output_inertia_kgm2 + flat["gearbox_gear_inertias_kgm2"]
-                                                 + params.propeller_shaft.inertia_kgm2)
+    flat["gearbox_output_body_inertias_kgm2"] = _floats(params.gearbox.output_inertia_kgm2 + gear_inertias
+                                                        + params.propeller_shaft.inertia_kgm2)
     v = params.vehicle
     flat["vehicle_equivalent_inertia_kgm2"] = v.wheel_inertia_kgm2 + v.mass_kg * v.wheel_radius_m ** 2
-    flat["gearbox_upshift_mps"] = np.asarray(params.gearbox.upshift_kmh) / 3.6
-    flat["gearbox_downshift_mps"] = np.asarray(params.gearbox.downshift_kmh) / 3.6
+    flat["gearbox_upshift_mps"] = _floats(np.asarray(params.gearbox.upshift_kmh) / 3.6)
+    flat["gearbox_downshift_mps"] = _floats(np.asarray(params.gearbox.downshift_kmh) / 3.6)
     flat["strategy_code"] = float({"hybrid": 0, "ice": 1, "electric": 2}[strategy])
     flat["emission_model"] = emission_model()
     # derived: the engine's full-load curve, the steady state of its model at full throttle

@@ -4,13 +4,13 @@ import math
 
 import numba as nb
 
-from .tables import interp_linear
+from .tables import interp_linear_short
 
 
 @nb.njit(cache=True, error_model="numpy")
 def open_circuit_voltage(soc, max_voltage, ocv_soc, ocv_factor):
     """U_oc = U_max f(SOC) [V] (eq. 2.17 with EM_cmd = 1)."""
-    return max_voltage * interp_linear(ocv_soc, ocv_factor, soc)
+    return max_voltage * interp_linear_short(ocv_soc, ocv_factor, soc)
 
 
 @nb.njit(cache=True, error_model="numpy")
