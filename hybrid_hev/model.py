@@ -51,7 +51,8 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     mode = d[D_MODE]
     clutch = d[D_CLUTCH]
     gear = d[D_GEAR]
-    shifting = d[D_SHIFT_TARGET] > 0
+    shift_target = d[D_SHIFT_TARGET]
+    shifting = shift_target > 0
     synced = d[D_EM_SYNC] == 1
     ice_on = d[D_ICE_ON] == 1
     held = d[D_HELD] == 1
@@ -67,6 +68,10 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     w_em = x[X_W_EM]
     i_em = x[X_I_EM]
     soc = x[X_SOC]
+    phi_p = x[X_PHI_P]
+    phi_d = x[X_PHI_D]
+    z_driver = x[X_Z_DRIVER]
+    z_engine = x[X_Z_ENGINE]
 
     e = p.engine_model
     r = p.vehicle_wheel_radius_m
@@ -96,7 +101,7 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     if in_gear:
         j_rot += (i_f * ratio) ** 2 * j_in
     m_eq = mass + (p.vehicle_wheel_inertia_kgm2 + j_rot) / (r * r)
-    a_cmd = demanded_acceleration(v_ref, v_ahead, p.driver_preview_time_s, v, x[X_Z_DRIVER],
+    a_cmd = demanded_acceleration(v_ref, v_ahead, p.driver_preview_time_s, v, z_driver,
                                   p.driver_speed_gain_per_s)
     f_demand = m_eq * a_cmd + f_aero + f_roll + f_grade
     i_total = ratio * i_f
@@ -178,7 +183,7 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
         if mode == MODE_STANDSTILL_CHARGING:
             w_target = p.engine_charge_speed_rad_s
         elif shifting:
-            w_target = max(p.engine_idle_speed_rad_s, p.gearbox_ratios[d[D_SHIFT_TARGET]] * w_t)
+            w_target = max(p.engine_idle_speed_rad_s, p.gearbox_ratios[shift_target] * w_t)
         elif slipping:
             # close the slip from its side (just past the input shaft) so that it reverses and locks;
             # while driving, hold at least the launch speed, and flare above the input shaft when
@@ -202,7 +207,7 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
         else:
             w_target = p.engine_idle_speed_rad_s
         load = t_cl if slipping else (-t_in_ext if locked else 0.0)
-        t_cmd = speed_control_torque(w_target, w_e, load, x[X_Z_ENGINE], p.engine_speed_control_kp_nm_s)
+        t_cmd = speed_control_torque(w_target, w_e, load, z_engine, p.engine_speed_control_kp_nm_s)
 
     # engine (mean value model) with its control unit: the throttle opens for the request (plus the
     # reserve under speed control), the torque builds up with the manifold pressure, the ignition trims
@@ -216,9 +221,9 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
 
     # rigid groups
     t_p = shaft_torque(p.propeller_shaft_stiffness_nm_per_rad, p.propeller_shaft_damping_nms_per_rad,
-                       x[X_PHI_P], w_t - i_f * w_f)
+                       phi_p, w_t - i_f * w_f)
     t_d = shaft_torque(p.drive_shaft_stiffness_nm_per_rad, p.drive_shaft_damping_nms_per_rad,
-                       x[X_PHI_D], w_f - w_w)
+                       phi_d, w_f - w_w)
     t_out_ext = -p.gearbox_output_damping_nms_per_rad * w_t - t_p
     a_e = 0.0
     if in_gear:
@@ -271,7 +276,7 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
         dxdt[X_W_EM] = (t_em - p.machine_drag_nms_per_rad * w_em) / p.machine_inertia_kgm2
     dxdt[X_I_EM] = di_em
     dxdt[X_SOC] = -i_bat / p.battery_capacity_as
-    dxdt[X_Z_DRIVER] = integral_rate(v_ref, v, x[X_Z_DRIVER], p.driver_integral_gain_per_s2,
+    dxdt[X_Z_DRIVER] = integral_rate(v_ref, v, z_driver, p.driver_integral_gain_per_s2,
                                      p.driver_integral_limit_mps2, p.driver_antiwindup_time_s, held or shifting)
     if speed_mode:  # anti-windup against the engine's static limits (its lag is no saturation)
         t_sat = min(max(t_cmd, motoring_torque(w_e, e)), t_wot)
