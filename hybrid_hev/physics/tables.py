@@ -5,16 +5,33 @@ import numpy as np
 
 
 @nb.njit(cache=True, error_model="numpy")
-def interp_linear(xs, ys, x):
-    """Linear interpolation in the table (xs increasing), held constant outside it."""
+def _bracket(xs, x):
+    """(k, w) with x at weight w between xs[k] and xs[k + 1] (xs increasing); k = -1 below the table,
+    k = len(xs) - 1 at or above its end."""
     n = xs.shape[0]
     if x <= xs[0]:
-        return ys[0]
+        return -1, 0.0
     if x >= xs[n - 1]:
-        return ys[n - 1]
+        return n - 1, 0.0
     k = np.searchsorted(xs, x, side="right") - 1
-    w = (x - xs[k]) / (xs[k + 1] - xs[k])
+    return k, (x - xs[k]) / (xs[k + 1] - xs[k])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _at(ys, k, w):
+    """The table's value at the bracket (k, w) of :func:`_bracket`, held constant outside it."""
+    if k < 0:
+        return ys[0]
+    if k >= ys.shape[0] - 1:
+        return ys[ys.shape[0] - 1]
     return ys[k] + w * (ys[k + 1] - ys[k])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def interp_linear(xs, ys, x):
+    """Linear interpolation in the table (xs increasing), held constant outside it."""
+    k, w = _bracket(xs, x)
+    return _at(ys, k, w)
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -23,7 +40,8 @@ def cycle_reference(cycle, t):
 
     ``cycle`` is the (3, n) array of sample times, speeds and road angles; held outside its span.
     """
-    return interp_linear(cycle[0], cycle[1], t), interp_linear(cycle[0], cycle[2], t)
+    k, w = _bracket(cycle[0], t)
+    return _at(cycle[1], k, w), _at(cycle[2], k, w)
 
 
 @nb.njit(cache=True, error_model="numpy")
