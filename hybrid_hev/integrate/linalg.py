@@ -1,11 +1,20 @@
-"""Dense LU factorization with partial pivoting for the small Newton matrices, compiled."""
+"""LU factorization with partial pivoting for the small Newton matrices, compiled.
+
+The matrices are sparse (most entries of the powertrain's Jacobian are exact zeros, and so are most
+entries of its factors), so the factorization skips zero multipliers and zero entries of the pivot
+row, and records the nonzero pattern of the factors for the solves. Every sum runs over the same
+terms in the same order as the dense algorithm, less terms that are exact zeros: the results are the
+dense algorithm's (up to the sign of a zero).
+"""
 
 import numba as nb
 
 
 @nb.njit(cache=True, error_model="numpy")
-def lu_factor(a, piv):
-    """Factor the square matrix ``a`` in place (L unit lower, U upper); row swaps in ``piv``.
+def lu_factor(a, piv, pattern):
+    """Factor the square matrix ``a`` in place (L unit lower, U upper); row swaps in ``piv``. ``pattern``
+    (integers, shape (2, n, n + 1)) receives the nonzeros of L (``pattern[0]``) and of U above its
+    diagonal (``pattern[1]``): row i holds their count, then their columns in increasing order.
     Returns False if the matrix is singular."""
     n = a.shape[0]
     for k in range(n):
@@ -23,19 +32,34 @@ def lu_factor(a, piv):
                 tmp = a[k, j]
                 a[k, j] = a[p, j]
                 a[p, j] = tmp
+        m = 0  # row k is final now: U's row k
+        for j in range(k + 1, n):
+            if a[k, j] != 0.0:
+                m += 1
+                pattern[1, k, m] = j
+        pattern[1, k, 0] = m
         inv = 1.0 / a[k, k]
         for i in range(k + 1, n):
             a[i, k] *= inv
             f = a[i, k]
             if f != 0.0:
-                for j in range(k + 1, n):
+                for c in range(1, m + 1):
+                    j = pattern[1, k, c]
                     a[i, j] -= f * a[k, j]
+    for i in range(n):  # L's rows, after the last row swap
+        m = 0
+        for j in range(i):
+            if a[i, j] != 0.0:
+                m += 1
+                pattern[0, i, m] = j
+        pattern[0, i, 0] = m
     return True
 
 
 @nb.njit(cache=True, error_model="numpy")
-def lu_solve(lu, piv, b):
-    """Solve in place for the factorization of :func:`lu_factor`; ``b`` (length n) is overwritten."""
+def lu_solve(lu, piv, pattern, b):
+    """Solve in place for the factorization and pattern of :func:`lu_factor`; ``b`` (length n) is
+    overwritten."""
     n = lu.shape[0]
     for k in range(n):
         p = piv[k]
@@ -45,11 +69,13 @@ def lu_solve(lu, piv, b):
             b[p] = tmp
     for i in range(n):
         s = b[i]
-        for j in range(i):
+        for c in range(1, pattern[0, i, 0] + 1):
+            j = pattern[0, i, c]
             s -= lu[i, j] * b[j]
         b[i] = s
     for i in range(n - 1, -1, -1):
         s = b[i]
-        for j in range(i + 1, n):
+        for c in range(1, pattern[1, i, 0] + 1):
+            j = pattern[1, i, c]
             s -= lu[i, j] * b[j]
         b[i] = s / lu[i, i]

@@ -118,6 +118,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     dfdt = np.empty(n)
     w = np.empty((n_dyn, n_dyn))
     piv = np.empty(n_dyn, dtype=np.int64)
+    pattern = np.empty((2, n_dyn, n_dyn + 1), dtype=np.int64)
     sig = np.zeros(_N_SIG)
     aux = np.zeros(_N_AUX)
     g_now = np.empty(n_guard)
@@ -179,7 +180,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                 for j in range(n_dyn):
                     w[i, j] = -h * _D * jac[i, j]
                 w[i, i] += 1.0
-            if not lu_factor(w, piv):
+            if not lu_factor(w, piv, pattern):
                 h *= 0.5
                 h_lu = -1.0
                 continue
@@ -189,7 +190,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             k1[i] = f0[i] + h * _D * dfdt[i]
         for i in range(n_dyn):
             rhs[i] = k1[i]
-        lu_solve(w, piv, rhs)
+        lu_solve(w, piv, pattern, rhs)
         for i in range(n_dyn):
             k1[i] = rhs[i]
         # --- stage 2
@@ -200,7 +201,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             k2[i] = f1[i] - k1[i]
         for i in range(n_dyn):
             rhs[i] = k2[i]
-        lu_solve(w, piv, rhs)
+        lu_solve(w, piv, pattern, rhs)
         for i in range(n):
             k2[i] = (rhs[i] if i < n_dyn else k2[i]) + k1[i]
             y1[i] = x[i] + h * k2[i]
@@ -211,7 +212,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             k3[i] = f2[i] - _E32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * _D * dfdt[i]
         for i in range(n_dyn):
             rhs[i] = k3[i]
-        lu_solve(w, piv, rhs)
+        lu_solve(w, piv, pattern, rhs)
         err = 0.0
         for i in range(n_dyn):
             e_i = h / 6.0 * (k1[i] - 2.0 * k2[i] + rhs[i])
