@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .physics.emissions import emission_model
-from .physics.engine import derived_full_load_curve
+from .physics.engine import derived_full_load_curve, flow_function_constants
 
 __all__ = ["ModelParameters", "ParameterError", "VehicleParameters", "load_vehicle", "model_parameters",
            "parameter_paths", "check_parameter_path"]
@@ -146,9 +146,10 @@ class Engine:
     speed_control_antiwindup_s: float = _positive()
 
 
-# the [engine] section as the compiled engine functions take it; one class at module level, so that
-# numba's on-disk cache finds it again by name in a new process
-EngineModel = namedtuple("EngineModel", sorted(f.name for f in dataclasses.fields(Engine)))
+# the [engine] section as the compiled engine functions take it, with the constants derived from it;
+# one class at module level, so that numba's on-disk cache finds it again by name in a new process
+EngineModel = namedtuple("EngineModel", sorted([f.name for f in dataclasses.fields(Engine)]
+                                               + list(flow_function_constants(1.4))))
 
 
 @dataclass(frozen=True)
@@ -468,10 +469,11 @@ def _model_values(params: VehicleParameters, strategy: str) -> dict[str, Any]:
 
 
 def _engine_model(engine: Engine) -> EngineModel:
-    """The [engine] section as a small tuple of floats (lists as tuples), the argument of the compiled
-    engine and ECU functions: passing it costs the hot path no reference counting of arrays."""
-    values = dataclasses.asdict(engine)
-    return EngineModel(**{k: tuple(v) if isinstance(v, (list, tuple)) else float(v) for k, v in values.items()})
+    """The [engine] section as a small tuple of floats (lists as tuples) with its derived flow-function
+    constants, the argument of the compiled engine and ECU functions: passing it costs the hot path no
+    reference counting of arrays, and the flow no powers of constants."""
+    values = {k: tuple(v) if isinstance(v, (list, tuple)) else float(v) for k, v in dataclasses.asdict(engine).items()}
+    return EngineModel(**values, **flow_function_constants(engine.heat_capacity_ratio))
 
 
 _FULL_LOAD_POINTS = 64

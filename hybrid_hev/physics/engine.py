@@ -57,17 +57,27 @@ def volumetric_efficiency(speed, e):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def flow_function(pressure_ratio, gamma):
+def flow_function(pressure_ratio, e):
     """Psi(Pi) of the compressible orifice [-]: choked below the critical ratio, linear near Pi = 1."""
     if pressure_ratio > _PI_LINEAR:
-        return _psi(_PI_LINEAR, gamma) * (1.0 - pressure_ratio) / (1.0 - _PI_LINEAR)
-    return _psi(max(pressure_ratio, (2.0 / (gamma + 1.0)) ** (gamma / (gamma - 1.0))), gamma)
+        return e.linear_flow_function * (1.0 - pressure_ratio) / (1.0 - _PI_LINEAR)
+    if pressure_ratio <= e.critical_pressure_ratio:
+        return e.choked_flow_function
+    return _psi(pressure_ratio, e.heat_capacity_ratio)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _psi(pr, gamma):
     """Subsonic orifice flow function [-] at pressure ratio pr (Heywood 1988, app. C)."""
     return math.sqrt(2.0 * gamma / (gamma - 1.0) * (pr ** (2.0 / gamma) - pr ** ((gamma + 1.0) / gamma)))
+
+
+def flow_function_constants(gamma: float) -> dict[str, float]:
+    """The flow function's break points for the heat capacity ratio gamma, derived once: the critical
+    pressure ratio (choked flow below it) [-], Psi there and Psi where it turns linear [-]."""
+    critical = (2.0 / (gamma + 1.0)) ** (gamma / (gamma - 1.0))
+    return {"critical_pressure_ratio": critical, "choked_flow_function": _psi(critical, gamma),
+            "linear_flow_function": _psi(_PI_LINEAR, gamma)}
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -81,8 +91,7 @@ def throttle_area(throttle, e):
 def throttle_air_flow(throttle, p_im, e):
     """Air mass flow through the throttle [kg/s]."""
     p_amb = e.ambient_pressure_pa
-    return throttle_area(throttle, e) * p_amb / math.sqrt(_gas_rt(e)) * flow_function(p_im / p_amb,
-                                                                                    e.heat_capacity_ratio)
+    return throttle_area(throttle, e) * p_amb / math.sqrt(_gas_rt(e)) * flow_function(p_im / p_amb, e)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -117,7 +126,7 @@ def steady_pressure_for(torque, speed, e):
 def throttle_for_pressure(p_target, speed, e):
     """Inverse static throttle model: throttle u in [0, 1] whose flow holds p_target [Pa] at speed."""
     p_amb = e.ambient_pressure_pa
-    psi = flow_function(p_target / p_amb, e.heat_capacity_ratio)
+    psi = flow_function(p_target / p_amb, e)
     if psi <= 0.0:
         return 1.0
     area = cylinder_air_flow(p_target, speed, e) * math.sqrt(_gas_rt(e)) / (p_amb * psi)
