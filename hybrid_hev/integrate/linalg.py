@@ -11,11 +11,12 @@ import numba as nb
 
 
 @nb.njit(cache=True, error_model="numpy")
-def lu_factor(a, piv, pattern):
-    """Factor the square matrix ``a`` in place (L unit lower, U upper); row swaps in ``piv``. ``pattern``
-    (integers, shape (2, n, n + 1)) receives the nonzeros of L (``pattern[0]``) and of U above its
-    diagonal (``pattern[1]``): row i holds their count, then their columns in increasing order.
-    Returns False if the matrix is singular."""
+def lu_factor(a, pattern):
+    """Factor the square matrix ``a`` in place (L unit lower, U upper). ``pattern`` (integers, shape
+    (2, n, n + 1)) receives the nonzeros of L (``pattern[0]``) and of U above its diagonal
+    (``pattern[1]``): row i holds their count, then their columns in increasing order. L's row k has
+    at most k nonzeros, so the last place of ``pattern[0, k]`` holds the row swapped with row k at
+    step k. Returns False if the matrix is singular."""
     n = a.shape[0]
     for k in range(n):
         p = k
@@ -24,7 +25,7 @@ def lu_factor(a, piv, pattern):
             if abs(a[i, k]) > big:
                 big = abs(a[i, k])
                 p = i
-        piv[k] = p
+        pattern[0, k, n] = p
         if big == 0.0:
             return False
         if p != k:
@@ -57,12 +58,12 @@ def lu_factor(a, piv, pattern):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def lu_solve(lu, piv, pattern, b):
+def lu_solve(lu, pattern, b):
     """Solve in place for the factorization and pattern of :func:`lu_factor`; ``b`` (length n) is
     overwritten."""
     n = lu.shape[0]
     for k in range(n):
-        p = piv[k]
+        p = pattern[0, k, n]
         if p != k:
             tmp = b[k]
             b[k] = b[p]

@@ -74,7 +74,7 @@ def dense(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t, out):
         out[i] = y0[i] + h * (s * f0[i] + s * s * (f_mid[i] - f0[i]))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _write_samples(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t_until, out_dt, out_next, out_t, out_x, out_n, work):
     """Write dense-output samples at out_next, out_next + out_dt, ... up to t_until; returns
     (rows written so far, next sample time)."""
@@ -117,7 +117,6 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     jac = np.empty((n_dyn, n_dyn))
     dfdt = np.empty(n)
     w = np.empty((n_dyn, n_dyn))
-    piv = np.empty(n_dyn, dtype=np.int64)
     pattern = np.empty((2, n_dyn, n_dyn + 1), dtype=np.int64)
     sig = np.zeros(_N_SIG)
     aux = np.zeros(_N_AUX)
@@ -180,7 +179,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                 for j in range(n_dyn):
                     w[i, j] = -h * _D * jac[i, j]
                 w[i, i] += 1.0
-            if not lu_factor(w, piv, pattern):
+            if not lu_factor(w, pattern):
                 h *= 0.5
                 h_lu = -1.0
                 continue
@@ -190,7 +189,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             k1[i] = f0[i] + h * _D * dfdt[i]
         for i in range(n_dyn):
             rhs[i] = k1[i]
-        lu_solve(w, piv, pattern, rhs)
+        lu_solve(w, pattern, rhs)
         for i in range(n_dyn):
             k1[i] = rhs[i]
         # --- stage 2
@@ -201,7 +200,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             k2[i] = f1[i] - k1[i]
         for i in range(n_dyn):
             rhs[i] = k2[i]
-        lu_solve(w, piv, pattern, rhs)
+        lu_solve(w, pattern, rhs)
         for i in range(n):
             k2[i] = (rhs[i] if i < n_dyn else k2[i]) + k1[i]
             y1[i] = x[i] + h * k2[i]
@@ -212,7 +211,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             k3[i] = f2[i] - _E32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * _D * dfdt[i]
         for i in range(n_dyn):
             rhs[i] = k3[i]
-        lu_solve(w, piv, pattern, rhs)
+        lu_solve(w, pattern, rhs)
         err = 0.0
         for i in range(n_dyn):
             e_i = h / 6.0 * (k1[i] - 2.0 * k2[i] + rhs[i])
