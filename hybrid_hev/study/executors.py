@@ -77,9 +77,12 @@ class ProcessExecutor(Executor):
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
                                              initializer=_worker_init)
         pending = {self._pool.submit(fn, task): i for i, task in enumerate(tasks)}
+        interrupted = _DeferredInterrupt()
         try:
             while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                done, _ = wait(pending, timeout=_INTERRUPT_POLL_S, return_when=FIRST_COMPLETED)
+                if interrupted.is_set():
+                    raise KeyboardInterrupt
                 for future in done:
                     i = pending.pop(future)
                     yield i, future.result()
@@ -88,6 +91,7 @@ class ProcessExecutor(Executor):
             raise ExecutorError("a worker process died; the finished runs are stored, rerun to compute "
                                 "the rest") from None
         finally:
+            interrupted.restore()
             for future in pending:
                 future.cancel()
 
@@ -102,6 +106,27 @@ class ProcessExecutor(Executor):
                     process.terminate()
         self._pool.shutdown(wait=wait, cancel_futures=True)
         self._pool = None
+
+
+_INTERRUPT_POLL_S = 0.1  # how often the pool's wait looks for a deferred Ctrl-C [s]
+
+
+class _DeferredInterrupt(threading.Event):
+    """Ctrl-C while waiting on the pool, raised at a safe point: a KeyboardInterrupt inside
+    concurrent.futures' own locking can leave a future's lock held, and the pool's manager thread, which
+    the interpreter joins at exit, then waits on it for ever. In the main thread SIGINT only sets this
+    event until ``restore()``; elsewhere signals cannot be handled, and nothing changes."""
+
+    def __init__(self):
+        super().__init__()
+        self._previous = None
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, lambda signum, frame: self.set())
+
+    def restore(self) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
 
 
 def _worker_init() -> None:
