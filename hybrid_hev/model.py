@@ -130,10 +130,7 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
                                          min(t_wot_in, t_ice_cap), k_t * i_min, k_t * i_max, t_zero_fuel, eta_fuel,
                                          p.machine_resistance_ohm, k_t, u_oc, p.battery_internal_resistance_ohm)
     else:
-        t_ice_req, t_em_req = split_torque(mode, t_req, k_t * i_max, p.supervisor_charging_torque_nm)
-        if (mode == MODE_CHARGING or mode == MODE_STANDSTILL_CHARGING) and t_ice_req > t_ice_cap:
-            t_em_req += t_ice_req - t_ice_cap
-            t_ice_req = t_ice_cap
+        t_ice_req, t_em_req = split_torque(mode, t_req, k_t * i_max, p.supervisor_charging_torque_nm, t_ice_cap)
     if mode == MODE_STANDSTILL_CHARGING and not locked:
         t_em_req = 0.0
 
