@@ -70,15 +70,12 @@ class DriveCycle:
             )
         if np.any(np.diff(self.time_s) <= 0):
             raise CycleError(f"{self.source}: time_s is not strictly increasing; sort the samples")
-        starts = [h.split(":", 1)[1].split()[:1] for h in self.header if h.lower().startswith("start:")]
-        if any(s not in (["cold"], ["hot"]) for s in starts) or len(starts) > 1:
-            raise CycleError(f"{self.source}: the 'start:' comment must appear at most once and say 'cold' or 'hot'")
+        _start_condition(self.header, self.source)
 
     @property
     def cold_start(self) -> bool:
         """Whether the cycle starts with a cold engine and catalyst (``# start: cold``, the default)."""
-        return not any(h.lower().startswith("start:") and h.split(":", 1)[1].split()[:1] == ["hot"]
-                       for h in self.header)
+        return _start_condition(self.header, self.source) == "cold"
 
     @property
     def duration_s(self) -> float:
@@ -235,6 +232,14 @@ def _parse(text: str, name: str, source: str) -> DriveCycle:
         source=source,
         header=tuple(header),
     )
+
+
+def _start_condition(header: tuple[str, ...], source: str) -> str:
+    """'cold' or 'hot', from the header's ``start:`` comment; 'cold' without one."""
+    starts = [h.split(":", 1)[1].split()[:1] for h in header if h.lower().startswith("start:")]
+    if len(starts) > 1 or any(s not in (["cold"], ["hot"]) for s in starts):
+        raise CycleError(f"{source}: the 'start:' comment must appear at most once and say 'cold' or 'hot'")
+    return starts[0][0] if starts else "cold"
 
 
 def _parse_header(cells: list[str], source: str, line_number: int) -> dict[str, int]:

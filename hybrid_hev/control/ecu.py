@@ -26,10 +26,9 @@ import numba as nb
 from ..layout import X_FILM, X_LAMBDA_DELAY, X_LAMBDA_SENSOR, X_P_IM, X_Z_LAMBDA
 from ..physics.engine import (
     cylinder_air_flow,
-    friction_torque,
+    engine_losses,
     indicated_torque,
     manifold_pressure_rate,
-    pumping_torque,
     steady_pressure_for,
     throttle_air_flow,
     throttle_for_pressure,
@@ -109,7 +108,7 @@ def engine_unit(x, torque_request, air_request, speed, running, e, dxdt):
     if not running:
         m_ac, m_fi, m_fc, lam = engine_rates(x, 0.0, 0.0, speed, False, e, dxdt)
         return 0.0, 0.0, 0.0, m_ac, m_fi, m_fc, lam, 0.0
-    losses = friction_torque(speed, e.displacement_m3, e.friction_mep_pa) + pumping_torque(x[X_P_IM], e)
+    losses = engine_losses(x[X_P_IM], speed, e)
     throttle = throttle_command(max(torque_request, air_request), speed, e)
     share = firing_share(torque_request + losses, e)
     m_ac, m_fi, m_fc, lam = engine_rates(x, throttle, share, speed, True, e, dxdt)
@@ -125,5 +124,5 @@ def available_torque(x, speed, e):
     trim = max(1.0 + x[X_Z_LAMBDA], 0.0)
     m_fi = compensated_injection(m_ac / e.stoichiometric_air_fuel_ratio * trim, x[X_FILM], e)
     m_fc, _ = film_flows(m_fi, x[X_FILM], e.film_fraction, e.film_time_constant_s)
-    losses = friction_torque(speed, e.displacement_m3, e.friction_mep_pa) + pumping_torque(x[X_P_IM], e)
+    losses = engine_losses(x[X_P_IM], speed, e)
     return indicated_torque(1e9, m_fc, m_ac, speed, e) - losses

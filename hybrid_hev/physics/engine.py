@@ -183,10 +183,15 @@ def steady_fuel_line(speed, e):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def engine_losses(p_im, speed, e):
+    """Friction plus pumping torque [N m] at manifold pressure p_im [Pa] and engine speed [rad/s]."""
+    return friction_torque(speed, e.displacement_m3, e.friction_mep_pa) + pumping_torque(p_im, e)
+
+
+@nb.njit(cache=True, error_model="numpy")
 def motoring_torque(speed, e):
     """Brake torque [N m] on fuel cut with the throttle closed (negative): friction and pumping."""
-    return -friction_torque(speed, e.displacement_m3, e.friction_mep_pa) - pumping_torque(
-        closed_throttle_pressure(speed, e), e)
+    return -engine_losses(closed_throttle_pressure(speed, e), speed, e)
 
 
 @nb.njit(cache=True, error_model="numpy")
