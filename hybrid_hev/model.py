@@ -45,7 +45,9 @@ FLARE_SPEED_RAD_S = 30.0  # engine flare above the input shaft when the clutch c
 FLARE_RAMP_NM = 20.0      # excess request over which the flare builds up (keeps the flow continuous)
 
 
-@nb.njit(cache=True, error_model="numpy")
+# Compiled without numba's reference counting (``_nrt=False``): the flow allocates nothing, and counting
+# the references to its seven array arguments at each call took a tenth of a run's time.
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     """Fill dxdt (state derivative), sig (guard signals) and aux (trace outputs) at time t [s]."""
     mode = d[D_MODE]
