@@ -20,6 +20,7 @@ from .automaton import Edge
 from .drive_cycle import DriveCycle
 from .events import Event, EventLog
 from .integrate import powertrain, rosenbrock
+from .integrate.direct_call import DirectCall
 from .integrate.reference import advance_reference
 from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, MODE_STANDSTILL,
                      N_DISCRETE, N_DYNAMIC, N_MEMORY, N_STATE, SIGNAL_NAMES, X_FILM, X_I_EM, X_LAMBDA_DELAY,
@@ -157,12 +158,15 @@ class Simulation:
         self._buf_t = np.empty(_BUFFER_ROWS)
         self._buf_x = np.empty((_BUFFER_ROWS, N_STATE))
         self._atol = options.atol * _ATOL_SCALE
+        # compiled code called from this run's loop, without type dispatch after the first call
+        self._evaluate = DirectCall(evaluate)
+        self._integrate = DirectCall(powertrain.advance)
 
     # --- model access at events -------------------------------------------------------------
     def evaluate(self, d: np.ndarray | None = None):
         """(dxdt, signals, aux) of the compiled model at the current state (or with discrete state d)."""
-        evaluate(self.t, self.x, self.d if d is None else d, self.q, self.p, self.cycle_data,
-                 self._dxdt, self._sig, self._aux)
+        self._evaluate(self.t, self.x, self.d if d is None else d, self.q, self.p, self.cycle_data,
+                       self._dxdt, self._sig, self._aux)
         return self._dxdt, self._sig, self._aux
 
     def outputs(self, d: np.ndarray | None = None) -> np.ndarray:
@@ -286,7 +290,7 @@ class Simulation:
         buf_t, buf_x = self._buf_t, self._buf_x
         wall = _time.perf_counter()
         if o.backend == "fast":
-            status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = powertrain.advance(
+            status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = self._integrate(
                 self.t, self.x, self.t_end, self.d, self.q, self.p, self.cycle_data, self.breaks,
                 g_index, g_sign, g_thr, g_nterm, o.rtol, self._atol, N_DYNAMIC, self._h, o.max_step_s,
                 o.guard_resolution_s, o.event_tolerance_s, o.jacobian_reuse_steps, o.output_step_s,
