@@ -1,8 +1,10 @@
 """Benchmark suite: compile and cold start, every bundled cycle on the fast and the reference path,
-FASTSim 3 on the same cycles, scaling with the cycle length, and throughput on 1 and 2 processes.
+speed and accuracy against the tolerance, FASTSim 3 on the same cycles, scaling with the cycle
+length, and throughput on 1 and 2 processes.
 
 Usage: python benchmarks/run.py [--cycles NAME ...] [--repeats 5] [--no-reference] [--no-fastsim]
-                                [--no-compile] [--no-scaling] [--output benchmarks/results.json]
+                                [--no-compile] [--no-tolerance] [--no-scaling]
+                                [--output benchmarks/results.json]
 
 Prints one table per part and writes every figure to ``--output`` (JSON). Warm figures are the
 minimum and median of ``--repeats`` runs after a run that loads or compiles the code; the hybrid's
@@ -46,6 +48,8 @@ SCALING_FACTORS = (1, 2, 4, 8)
 THROUGHPUT_RUNS = 16         # eudc hybrid runs per worker count
 THROUGHPUT_WORKERS = (1, 2)
 COLD_START_ARGS = ("run", "eudc", "--lambda", "2.6", "--quiet")
+TOLERANCE_CYCLES = ("ftp75", "nedc")
+TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)  # the last is the accuracy reference
 
 
 class Timings(list):
@@ -212,6 +216,46 @@ def _print_cycle_row(r: dict) -> None:
     print(line, flush=True)
 
 
+# --- speed and accuracy against the tolerance -----------------------------------------------------
+def bench_tolerance(repeats: int) -> list[dict]:
+    """The fast path at each of TOLERANCES on TOLERANCE_CYCLES; results compared with the tightest. The
+    hybrid's lambda is calibrated at the default tolerance and held fixed."""
+    vehicle = hh.load_vehicle()
+    rows = []
+    for name in TOLERANCE_CYCLES:
+        cycle = hh.load_cycle(name)
+        for strategy in ("hybrid", "ice"):
+            lam = hh.calibrate_lambda(vehicle, cycle).ecms_lambda if strategy == "hybrid" else "auto"
+            runs = []
+            for rtol in TOLERANCES:
+                times, result = _timed(repeats, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam, rtol=rtol)
+                runs.append((rtol, times, result))
+            tightest = runs[-1][2]
+            sequence = [(e.kind, e.target) for e in tightest.events]
+            for rtol, times, result in runs:
+                row = {"cycle": name, "strategy": strategy, "rtol": rtol, **_summary(times),
+                       "real_time_factor": cycle.duration_s / statistics.median(times),
+                       "steps": result.solver["steps"], "fuel_kg": result.fuel_kg,
+                       "fuel_change_pct": 100.0 * (result.fuel_kg - tightest.fuel_kg) / tightest.fuel_kg,
+                       "couplings": result.clutch_couplings, "couplings_tightest": tightest.clutch_couplings,
+                       "same_transitions": [(e.kind, e.target) for e in result.events] == sequence}
+                rows.append(row)
+                _print_tolerance_row(row)
+    return rows
+
+
+def print_tolerance_header() -> None:
+    print(f"\nSpeed and accuracy against rtol (fast path; compared with rtol {TOLERANCES[-1]:g})")
+    print(f"  {'cycle':7s} {'strategy':8s} {'rtol':>6s} {'med s':>7s} {'x real':>7s} {'steps':>7s} "
+          f"{'fuel change':>11s} {'couplings':>10s} {'same transitions':>16s}")
+
+
+def _print_tolerance_row(r: dict) -> None:
+    print(f"  {r['cycle']:7s} {r['strategy']:8s} {r['rtol']:6.0e} {r['median_s']:7.3f} {r['real_time_factor']:7.0f} "
+          f"{r['steps']:7d} {r['fuel_change_pct']:10.4f}% {r['couplings']:>4d}/{r['couplings_tightest']:<5d} "
+          f"{'yes' if r['same_transitions'] else 'no':>16s}", flush=True)
+
+
 # --- FASTSim 3 ----------------------------------------------------------------------------------
 def bench_fastsim(repeats: int, ours: dict[tuple[str, str], float]) -> dict:
     """``SimDrive.run()`` (``walk()`` before FASTSim 3.1, now its deprecated alias) of FASTSim's bundled
@@ -330,6 +374,7 @@ def main() -> None:
     parser.add_argument("--no-reference", action="store_true")
     parser.add_argument("--no-fastsim", action="store_true")
     parser.add_argument("--no-compile", action="store_true")
+    parser.add_argument("--no-tolerance", action="store_true", help="skip speed and accuracy against rtol")
     parser.add_argument("--no-scaling", action="store_true", help="skip scaling and throughput")
     parser.add_argument("--output", type=Path, default=Path(__file__).with_name("results.json"))
     args = parser.parse_args()
@@ -345,6 +390,9 @@ def main() -> None:
     print_cycle_header()
     results["cycles"] = bench_cycles(args.cycles, args.repeats, not args.no_reference)
     print_breakdown(results["cycles"])
+    if not args.no_tolerance:
+        print_tolerance_header()
+        results["tolerance"] = bench_tolerance(max(1, args.repeats // 2 + 1))
     if not args.no_fastsim:
         ours = {(r["cycle"], r["strategy"]): (r["median_s"], r["cpu_median_s"]) for r in results["cycles"]}
         results["fastsim"] = bench_fastsim(args.repeats, ours)
