@@ -7,6 +7,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 from collections.abc import Callable
 from pathlib import Path
 
@@ -48,7 +50,7 @@ def simulate(cycle: DriveCycle | str | Path, vehicle: VehicleParameters | str | 
     if not isinstance(vehicle, VehicleParameters):
         vehicle = load_vehicle(vehicle)
     if options is None:
-        options = SimulationOptions(**option_values)
+        options = SimulationOptions(**_checked_options(option_values))
     elif option_values:
         raise TypeError("give either options or option keyword arguments, not both")
     calibration = None
@@ -64,3 +66,15 @@ def simulate(cycle: DriveCycle | str | Path, vehicle: VehicleParameters | str | 
     result.ecms_lambda = vehicle.supervisor.ecms_lambda if strategy == "hybrid" else None
     result.lambda_calibration_runs = calibration.simulations if calibration is not None else 0
     return result
+
+
+def _checked_options(option_values: dict) -> dict:
+    """``option_values`` if every key names a :class:`SimulationOptions` field; else a TypeError that
+    names the unknown key, the closest known name and the fields."""
+    fields = [f.name for f in dataclasses.fields(SimulationOptions)]
+    for key in option_values:
+        if key not in fields:
+            close = difflib.get_close_matches(key, fields + ["ecms_lambda", "strategy", "options"], n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise TypeError(f"simulate() got an unknown option '{key}'{hint}; options are {', '.join(fields)}")
+    return option_values

@@ -508,3 +508,10 @@ def test_user_csv_cycle(user_cycle, user_runs, strategy):
     assert abs(r.distance_km - cycle.distance_km) <= 0.005 * cycle.distance_km
     assert abs(r.energy_residual_pct) < 0.1
     assert r.clutch_couplings == len(r.events.lockups()) == len(r.couplings)
+
+
+def test_an_unknown_option_is_named_with_the_closest_known_one():
+    with pytest.raises(TypeError, match=r"unknown option 'lambda_' \(did you mean 'ecms_lambda'\?\).*rtol"):
+        hh.simulate("eudc", strategy="ice", lambda_=2.6)
+    with pytest.raises(TypeError, match=r"unknown option 'rtoll' \(did you mean 'rtol'\?\)"):
+        hh.simulate("eudc", strategy="ice", rtoll=1e-4)
