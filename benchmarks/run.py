@@ -157,32 +157,39 @@ def _rhs_by_purpose(solver: dict) -> dict:
     return parts
 
 
-def bench_cycles(names: list[str], repeats: int, reference: bool) -> list[dict]:
+def _cases(names):
+    """(name, cycle, vehicle, strategy, lambda) for each cycle with both strategies: the bundled
+    vehicle, the hybrid at its lambda calibrated at the default tolerance."""
     vehicle = hh.load_vehicle()
-    rows = []
     for name in names:
         cycle = hh.load_cycle(name)
         for strategy in ("hybrid", "ice"):
             lam = hh.calibrate_lambda(vehicle, cycle).ecms_lambda if strategy == "hybrid" else "auto"
-            times, result = _timed(repeats, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam)
-            row = {"cycle": name, "strategy": strategy, "duration_s": cycle.duration_s, **_summary(times),
-                   "real_time_factor": cycle.duration_s / statistics.median(times),
-                   "steps": result.solver["steps"], "rejected": result.solver["rejected"],
-                   "rhs_evaluations": result.solver["evaluations"], "jacobians": result.solver["jacobians"],
-                   "events": len(result.events), "fuel_kg": result.fuel_kg, "couplings": result.clutch_couplings,
-                   "rhs_by_purpose": _rhs_by_purpose(result.solver),
-                   "integrator_share": result.solver["integrator_s"] / result.wall_time_s}
-            if reference:
-                ref_times, ref = _timed(1, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam,
-                                        backend="reference")
-                ref_time = ref_times[0]
-                row["reference"] = {"wall_s": ref_time, "cpu_s": ref_times.cpu[0], "rhs_evaluations": ref.solver["evaluations"],
-                                    "fuel_kg": ref.fuel_kg, "couplings": ref.clutch_couplings,
-                                    "events": len(ref.events)}
-                row["reference_over_fast"] = ref_time / row["median_s"]
-                row["fuel_difference_pct"] = 100.0 * (result.fuel_kg - ref.fuel_kg) / ref.fuel_kg
-            rows.append(row)
-            _print_cycle_row(row)
+            yield name, cycle, vehicle, strategy, lam
+
+
+def bench_cycles(names: list[str], repeats: int, reference: bool) -> list[dict]:
+    rows = []
+    for name, cycle, vehicle, strategy, lam in _cases(names):
+        times, result = _timed(repeats, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam)
+        row = {"cycle": name, "strategy": strategy, "duration_s": cycle.duration_s, **_summary(times),
+               "real_time_factor": cycle.duration_s / statistics.median(times),
+               "steps": result.solver["steps"], "rejected": result.solver["rejected"],
+               "rhs_evaluations": result.solver["evaluations"], "jacobians": result.solver["jacobians"],
+               "events": len(result.events), "fuel_kg": result.fuel_kg, "couplings": result.clutch_couplings,
+               "rhs_by_purpose": _rhs_by_purpose(result.solver),
+               "integrator_share": result.solver["integrator_s"] / result.wall_time_s}
+        if reference:
+            ref_times, ref = _timed(1, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam,
+                                    backend="reference")
+            ref_time = ref_times[0]
+            row["reference"] = {"wall_s": ref_time, "cpu_s": ref_times.cpu[0], "rhs_evaluations": ref.solver["evaluations"],
+                                "fuel_kg": ref.fuel_kg, "couplings": ref.clutch_couplings,
+                                "events": len(ref.events)}
+            row["reference_over_fast"] = ref_time / row["median_s"]
+            row["fuel_difference_pct"] = 100.0 * (result.fuel_kg - ref.fuel_kg) / ref.fuel_kg
+        rows.append(row)
+        _print_cycle_row(row)
     return rows
 
 
@@ -220,27 +227,23 @@ def _print_cycle_row(r: dict) -> None:
 def bench_tolerance(repeats: int) -> list[dict]:
     """The fast path at each of TOLERANCES on TOLERANCE_CYCLES; results compared with the tightest. The
     hybrid's lambda is calibrated at the default tolerance and held fixed."""
-    vehicle = hh.load_vehicle()
     rows = []
-    for name in TOLERANCE_CYCLES:
-        cycle = hh.load_cycle(name)
-        for strategy in ("hybrid", "ice"):
-            lam = hh.calibrate_lambda(vehicle, cycle).ecms_lambda if strategy == "hybrid" else "auto"
-            runs = []
-            for rtol in TOLERANCES:
-                times, result = _timed(repeats, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam, rtol=rtol)
-                runs.append((rtol, times, result))
-            tightest = runs[-1][2]
-            sequence = [(e.kind, e.target) for e in tightest.events]
-            for rtol, times, result in runs:
-                row = {"cycle": name, "strategy": strategy, "rtol": rtol, **_summary(times),
-                       "real_time_factor": cycle.duration_s / statistics.median(times),
-                       "steps": result.solver["steps"], "fuel_kg": result.fuel_kg,
-                       "fuel_change_pct": 100.0 * (result.fuel_kg - tightest.fuel_kg) / tightest.fuel_kg,
-                       "couplings": result.clutch_couplings, "couplings_tightest": tightest.clutch_couplings,
-                       "same_transitions": [(e.kind, e.target) for e in result.events] == sequence}
-                rows.append(row)
-                _print_tolerance_row(row)
+    for name, cycle, vehicle, strategy, lam in _cases(TOLERANCE_CYCLES):
+        runs = []
+        for rtol in TOLERANCES:
+            times, result = _timed(repeats, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam, rtol=rtol)
+            runs.append((rtol, times, result))
+        tightest = runs[-1][2]
+        sequence = [(e.kind, e.target) for e in tightest.events]
+        for rtol, times, result in runs:
+            row = {"cycle": name, "strategy": strategy, "rtol": rtol, **_summary(times),
+                   "real_time_factor": cycle.duration_s / statistics.median(times),
+                   "steps": result.solver["steps"], "fuel_kg": result.fuel_kg,
+                   "fuel_change_pct": 100.0 * (result.fuel_kg - tightest.fuel_kg) / tightest.fuel_kg,
+                   "couplings": result.clutch_couplings, "couplings_tightest": tightest.clutch_couplings,
+                   "same_transitions": [(e.kind, e.target) for e in result.events] == sequence}
+            rows.append(row)
+            _print_tolerance_row(row)
     return rows
 
 
