@@ -165,8 +165,8 @@ class Simulation:
     # --- model access at events -------------------------------------------------------------
     def evaluate(self, d: np.ndarray | None = None):
         """(dxdt, signals, aux) of the compiled model at the current state (or with discrete state d)."""
-        self._evaluate(self.t, self.x, self.d if d is None else d, self.q, self.p, self.cycle_data,
-                       self._dxdt, self._sig, self._aux)
+        d = self.d if d is None else np.ascontiguousarray(d, dtype=np.int64)  # the compiled call's type
+        self._evaluate(self.t, self.x, d, self.q, self.p, self.cycle_data, self._dxdt, self._sig, self._aux)
         return self._dxdt, self._sig, self._aux
 
     def outputs(self, d: np.ndarray | None = None) -> np.ndarray:

@@ -42,3 +42,23 @@ def test_a_run_gives_the_same_result_through_direct_calls_as_through_the_dispatc
     dispatched = hh.simulate(cycle, strategy="ice")
     assert direct.fuel_kg == dispatched.fuel_kg
     assert [(e.t, e.label) for e in direct.events] == [(e.t, e.label) for e in dispatched.events]
+
+
+def test_a_discrete_state_of_another_integer_type_or_layout_is_evaluated_as_the_run_s_own():
+    cycle = hh.load_cycle("eudc")
+    sim = hh.Simulation(cycle, hh.load_vehicle(), "ice")
+    sim.run()
+    own = sim.outputs().copy()
+    as_int32 = sim.outputs(sim.d.astype(np.int32))
+    strided = sim.outputs(np.repeat(sim.d, 2)[::2])
+    assert np.array_equal(own, as_int32) and np.array_equal(own, strided)
+
+
+def test_arguments_of_another_kind_than_the_first_calls_go_through_the_dispatcher():
+    halve_into = _fresh_dispatcher()
+    call = DirectCall(halve_into)
+    assert call(5.0, np.zeros(1)) == 2.5
+    out = np.zeros(1, dtype=np.int64)
+    assert call(5, out) == 2 and out[0] == 2  # the integer version, compiled now, not the float one
+    strided = np.zeros(4)[::2]
+    assert call(3.0, strided) == 1.5 and strided[0] == 1.5
