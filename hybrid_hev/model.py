@@ -12,8 +12,9 @@ shafts connect O-F (propeller, 2.11) and F-W (drive shaft, 2.13).
 
 Compiled for speed: the package's compiled functions use numba's ``error_model="numpy"`` (a division
 by zero gives inf or nan, which the simulation reports as a non-finite state, instead of raising), and
-the larger callees of the flow are inlined. The flow then has no exception exits, which lets numba
-prune most of the reference counting (atomic operations) of the arrays it handles.
+the larger callees of the flow are inlined. The flow allocates nothing, so it is compiled without
+numba's reference counting (``_nrt=False``): counting the references to its array arguments, an
+atomic increment and decrement of each at every call, took a tenth of a run's time.
 """
 
 import numba as nb
@@ -45,8 +46,6 @@ FLARE_SPEED_RAD_S = 30.0  # engine flare above the input shaft when the clutch c
 FLARE_RAMP_NM = 20.0      # excess request over which the flare builds up (keeps the flow continuous)
 
 
-# Compiled without numba's reference counting (``_nrt=False``): the flow allocates nothing, and counting
-# the references to its seven array arguments at each call took a tenth of a run's time.
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     """Fill dxdt (state derivative), sig (guard signals) and aux (trace outputs) at time t [s]."""

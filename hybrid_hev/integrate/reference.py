@@ -12,7 +12,6 @@ from scipy.integrate import solve_ivp
 
 from ..layout import (N_DYNAMIC, N_STATE, X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_FUEL, X_HC_ENGINE_OUT,
                       X_HC_TAILPIPE, X_NOX_ENGINE_OUT, X_NOX_TAILPIPE)
-from ..model import evaluate
 from .direct_call import DirectCall
 from .rosenbrock import STATUS_BUFFER, STATUS_EVENT, STATUS_STOP, guard_values
 
@@ -48,7 +47,7 @@ def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
     aux = np.zeros(16)
     g = np.zeros(g_nterm.shape[0])
     evals = 0
-    flow, guards = DirectCall(evaluate), DirectCall(guard_values)
+    flow, guards = sim._evaluate, DirectCall(guard_values)  # the run's own call of the flow
 
     def rhs(t, x):
         nonlocal evals
