@@ -428,6 +428,7 @@ def _flatten(obj, prefix: str, out: dict) -> None:
 
 
 _RPM = math.pi / 30.0
+_FULL_LOAD_POINTS = 64  # speeds of the derived full-load curve, from standstill to max_speed_rpm
 
 
 def _floats(values) -> tuple[float, ...]:
@@ -472,11 +473,9 @@ def _engine_model(engine: Engine) -> EngineModel:
     """The [engine] section as a small tuple of floats (lists as tuples) with its derived flow-function
     constants, the argument of the compiled engine and ECU functions: passing it costs the hot path no
     reference counting of arrays, and the flow no powers of constants."""
-    values = {k: tuple(v) if isinstance(v, (list, tuple)) else float(v) for k, v in dataclasses.asdict(engine).items()}
+    values = {k: _floats(v) if isinstance(v, (list, tuple)) else float(v)
+              for k, v in dataclasses.asdict(engine).items()}
     return EngineModel(**values, **flow_function_constants(engine.heat_capacity_ratio))
-
-
-_FULL_LOAD_POINTS = 64
 
 
 # One class at module level (every vehicle file has the same fields): numba's on-disk cache keys the

@@ -12,7 +12,8 @@ import math
 
 from .layout import (A_T_CLUTCH, CLUTCH_LOCKED, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_SHIFT_TARGET,
                      Q_PENDING_SINCE, Q_SHIFT_END, Q_SLIP_REVERSED_AT, Q_SLIP_SIGN, X_FILM, X_HC_ENGINE_OUT,
-                     X_HC_TAILPIPE, X_LAMBDA_DELAY, X_LAMBDA_SENSOR, X_P_IM, X_W_E, X_W_EM, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER, X_Z_ENGINE)
+                     X_HC_TAILPIPE, X_LAMBDA_DELAY, X_LAMBDA_SENSOR, X_P_IM, X_W_E, X_W_EM, X_W_IN, X_W_T, X_W_W,
+                     X_Z_DRIVER, X_Z_ENGINE)
 from .physics.driveline import coupled_speed
 from .physics.emissions import catalyst_efficiencies
 from .physics.engine import closed_throttle_pressure

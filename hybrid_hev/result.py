@@ -10,11 +10,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .events import ClutchCoupling, EventLog
-from .layout import (X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_E_BAT_LOSS, X_E_BRAKE, X_E_DAMP, X_E_ECH,
-                     X_E_EM_LOSS, X_E_GRADE, X_E_ICE,
-                     X_E_RESIST, X_E_SLIP, X_FUEL, X_HC_ENGINE_OUT, X_HC_TAILPIPE, X_I_EM, X_NOX_ENGINE_OUT,
-                     X_NOX_TAILPIPE, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN,
-                     X_W_T, X_W_W, D_GEAR)
+from .layout import (D_GEAR, X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_E_BAT_LOSS, X_E_BRAKE, X_E_DAMP,
+                     X_E_ECH, X_E_EM_LOSS, X_E_GRADE, X_E_ICE, X_E_RESIST, X_E_SLIP, X_FUEL, X_HC_ENGINE_OUT,
+                     X_HC_TAILPIPE, X_I_EM, X_NOX_ENGINE_OUT, X_NOX_TAILPIPE, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM,
+                     X_W_F, X_W_IN, X_W_T, X_W_W)
 from .trace import Trace
 
 __all__ = ["LEDGER_SPENT", "LEDGER_SUPPLIED", "Result"]

@@ -63,10 +63,12 @@ slip_reversed = Condition(S_SLIP_DIRECTED, "<", lambda p, q, d: -SLIP_DEADBAND_R
 # a slipping clutch locks only with the torque to stay locked a hysteresis below T_fmax; a locked one
 # breaks away above T_fmax (lock_exceeded): ringing of the driveline near the limit cannot lock and
 # break the clutch away at every crossing of the slip
-lock_holds = Condition(S_LOCK_MARGIN, ">", lambda p, q, d: p.clutch_actuation_lock_hysteresis * p.clutch_max_torque_nm,
-                       "lock_hysteresis x T_fmax")
-lock_short = Condition(S_LOCK_MARGIN, "<", lambda p, q, d: p.clutch_actuation_lock_hysteresis * p.clutch_max_torque_nm,
-                       "lock_hysteresis x T_fmax")
+def _lock_hysteresis_nm(p, q, d) -> float:
+    return p.clutch_actuation_lock_hysteresis * p.clutch_max_torque_nm
+
+
+lock_holds = Condition(S_LOCK_MARGIN, ">", _lock_hysteresis_nm, "lock_hysteresis x T_fmax")
+lock_short = Condition(S_LOCK_MARGIN, "<", _lock_hysteresis_nm, "lock_hysteresis x T_fmax")
 reversed_just_now = Condition(S_TIME, "<", lambda p, q, d: q[Q_SLIP_REVERSED_AT] + STICTION_WINDOW_S,
                               "last slip reversal + stiction window")
 lock_exceeded = Condition(S_LOCK_MARGIN, "<", lambda p, q, d: 0.0, "0")

@@ -57,6 +57,15 @@ def compensated_injection(desired, film_mass, e):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def injected_fuel(air_flow, share, trim, film_mass, e):
+    """The fuel path for the cylinder air flow [kg/s], the share of firing cylinders [-] and the fuel
+    trim [-]: (injected m_fi, into the cylinders m_fc, dm_film/dt) [kg/s]."""
+    m_fi = compensated_injection(share * air_flow / e.stoichiometric_air_fuel_ratio * trim, film_mass, e)
+    m_fc, dfilm = film_flows(m_fi, film_mass, e.film_fraction, e.film_time_constant_s)
+    return m_fi, m_fc, dfilm
+
+
+@nb.njit(cache=True, error_model="numpy")
 def exhaust_lambda(air_flow, fuel_flow, e):
     """Air/fuel equivalence ratio of the exhaust (eq. 2.23-2.24), capped at the sensor's lean limit [-]."""
     lam_max = e.lambda_sensor_range[1]
@@ -87,8 +96,7 @@ def engine_rates(x, throttle, share, speed, running, e, dxdt):
     error = x[X_LAMBDA_SENSOR] - 1.0
     closed_loop = share * max(1.0 - abs(error) / e.lambda_control_window, 0.0)
     trim = max(1.0 + closed_loop * e.lambda_control_kp * error + x[X_Z_LAMBDA], 0.0)
-    m_fi = compensated_injection(share * m_ac / e.stoichiometric_air_fuel_ratio * trim, x[X_FILM], e)
-    m_fc, dfilm = film_flows(m_fi, x[X_FILM], e.film_fraction, e.film_time_constant_s)
+    m_fi, m_fc, dfilm = injected_fuel(m_ac, share, trim, x[X_FILM], e)
     dxdt[X_FILM] = dfilm
     lam = exhaust_lambda(m_ac, m_fc, e)
     reading = max(lam, e.lambda_sensor_range[0])
@@ -121,8 +129,6 @@ def available_torque(x, speed, e):
     """Brake torque [N m] the engine gives now with every cylinder firing and best ignition: the fuel
     arriving from the injectors and the film for the present air charge, minus friction and pumping."""
     m_ac = cylinder_air_flow(x[X_P_IM], speed, e)
-    trim = max(1.0 + x[X_Z_LAMBDA], 0.0)
-    m_fi = compensated_injection(m_ac / e.stoichiometric_air_fuel_ratio * trim, x[X_FILM], e)
-    m_fc, _ = film_flows(m_fi, x[X_FILM], e.film_fraction, e.film_time_constant_s)
+    _, m_fc, _ = injected_fuel(m_ac, 1.0, max(1.0 + x[X_Z_LAMBDA], 0.0), x[X_FILM], e)
     losses = engine_losses(x[X_P_IM], speed, e)
     return indicated_torque(1e9, m_fc, m_ac, speed, e) - losses

@@ -26,7 +26,8 @@ from scipy.interpolate import CubicSpline
 
 from .tables import interp_linear_short, interp_piecewise_cubic
 
-__all__ = ["EmissionModel", "catalyst_efficiencies", "clip_lambda", "emission_model", "engine_out", "species_mass_flows"]
+__all__ = ["EmissionModel", "catalyst_efficiencies", "clip_lambda", "emission_model", "engine_out",
+           "species_mass_flows"]
 
 _PERCENT = 1e-2
 _PER_MILLE = 1e-3
