@@ -168,24 +168,29 @@ def _cases(names):
             yield name, cycle, vehicle, strategy, lam
 
 
+def _run_row(name: str, cycle, strategy: str, times: Timings, result) -> dict:
+    """The figures every timed case reports: its timings, real-time factor, steps, fuel and couplings."""
+    return {"cycle": name, "strategy": strategy, **_summary(times),
+            "real_time_factor": cycle.duration_s / statistics.median(times), "steps": result.solver["steps"],
+            "fuel_kg": result.fuel_kg, "couplings": result.clutch_couplings}
+
+
 def bench_cycles(names: list[str], repeats: int, reference: bool) -> list[dict]:
     rows = []
     for name, cycle, vehicle, strategy, lam in _cases(names):
         times, result = _timed(repeats, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam)
-        row = {"cycle": name, "strategy": strategy, "duration_s": cycle.duration_s, **_summary(times),
-               "real_time_factor": cycle.duration_s / statistics.median(times),
-               "steps": result.solver["steps"], "rejected": result.solver["rejected"],
-               "rhs_evaluations": result.solver["evaluations"], "jacobians": result.solver["jacobians"],
-               "events": len(result.events), "fuel_kg": result.fuel_kg, "couplings": result.clutch_couplings,
+        row = {**_run_row(name, cycle, strategy, times, result), "duration_s": cycle.duration_s,
+               "rejected": result.solver["rejected"], "rhs_evaluations": result.solver["evaluations"],
+               "jacobians": result.solver["jacobians"], "events": len(result.events),
                "rhs_by_purpose": _rhs_by_purpose(result.solver),
                "integrator_share": result.solver["integrator_s"] / result.wall_time_s}
         if reference:
             ref_times, ref = _timed(1, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam,
                                     backend="reference")
             ref_time = ref_times[0]
-            row["reference"] = {"wall_s": ref_time, "cpu_s": ref_times.cpu[0], "rhs_evaluations": ref.solver["evaluations"],
-                                "fuel_kg": ref.fuel_kg, "couplings": ref.clutch_couplings,
-                                "events": len(ref.events)}
+            row["reference"] = {"wall_s": ref_time, "cpu_s": ref_times.cpu[0],
+                                "rhs_evaluations": ref.solver["evaluations"], "fuel_kg": ref.fuel_kg,
+                                "couplings": ref.clutch_couplings, "events": len(ref.events)}
             row["reference_over_fast"] = ref_time / row["median_s"]
             row["fuel_difference_pct"] = 100.0 * (result.fuel_kg - ref.fuel_kg) / ref.fuel_kg
         rows.append(row)
@@ -236,11 +241,9 @@ def bench_tolerance(repeats: int) -> list[dict]:
         tightest = runs[-1][2]
         sequence = [(e.kind, e.target) for e in tightest.events]
         for rtol, times, result in runs:
-            row = {"cycle": name, "strategy": strategy, "rtol": rtol, **_summary(times),
-                   "real_time_factor": cycle.duration_s / statistics.median(times),
-                   "steps": result.solver["steps"], "fuel_kg": result.fuel_kg,
+            row = {**_run_row(name, cycle, strategy, times, result), "rtol": rtol,
                    "fuel_change_pct": 100.0 * (result.fuel_kg - tightest.fuel_kg) / tightest.fuel_kg,
-                   "couplings": result.clutch_couplings, "couplings_tightest": tightest.clutch_couplings,
+                   "couplings_tightest": tightest.clutch_couplings,
                    "same_transitions": [(e.kind, e.target) for e in result.events] == sequence}
             rows.append(row)
             _print_tolerance_row(row)
