@@ -126,9 +126,9 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     t_ice_cap = p.clutch_actuation_split_limit * p.clutch_max_torque_nm
     if mode == MODE_HYBRID:  # ECMS (2.18-2.20) at the input-shaft speed the engine runs at once coupled
         t_wot_in = full_load_torque(w_in, p.engine_full_load_speed_rad_s, p.engine_full_load_torque_nm)
-        t_zero_fuel, eta_fuel = steady_fuel_line(w_in, e)
+        eta_fuel = steady_fuel_line(w_in, e)[1]
         t_ice_req, t_em_req = ecms_split(t_req, w_in, p.supervisor_ecms_lambda, motoring_torque(w_in, e),
-                                         min(t_wot_in, t_ice_cap), k_t * i_min, k_t * i_max, t_zero_fuel, eta_fuel,
+                                         min(t_wot_in, t_ice_cap), k_t * i_min, k_t * i_max, eta_fuel,
                                          p.machine_resistance_ohm, k_t, u_oc, p.battery_internal_resistance_ohm)
     else:
         t_ice_req, t_em_req = split_torque(mode, t_req, k_t * i_max, p.supervisor_charging_torque_nm, t_ice_cap)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import hybrid_hev as hh
-from hybrid_hev.control.ecms import ecms_split, hamiltonian
+from hybrid_hev.control.ecms import ecms_split, electrochemical_power_slope, hamiltonian
 
 # machine and battery of the bundled vehicle, engine friction at the operating speed
 R_EM, K_T, U_OC, R_BAT, ETA_I = 0.025, 0.45, 286.5, 0.15, 0.38
@@ -17,8 +17,8 @@ R_EM, K_T, U_OC, R_BAT, ETA_I = 0.025, 0.45, 286.5, 0.15, 0.38
 def test_split_is_the_minimum_of_the_hamiltonian_on_a_fine_grid(t_req, w, lam, t_fr):
     """Brute force over T_ICE on a 0.01 N m grid within the same limits gives the same optimum."""
     t_ice_min, t_ice_max, t_em_min, t_em_max = -t_fr, 180.0, -135.0, 135.0
-    t_ice, t_em = ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, t_fr, ETA_I, R_EM, K_T,
-                             U_OC, R_BAT)
+    t_ice, t_em = ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, ETA_I, R_EM, K_T, U_OC,
+                             R_BAT)
     assert t_ice + t_em == pytest.approx(t_req)
     lo, hi = max(t_ice_min, t_req - t_em_max), min(t_ice_max, t_req - t_em_min)
     grid = np.arange(lo, hi + 1e-9, 0.01)
@@ -28,9 +28,24 @@ def test_split_is_the_minimum_of_the_hamiltonian_on_a_fine_grid(t_req, w, lam, t
     assert hamiltonian(t_ice, t_req, w, lam, t_fr, ETA_I, R_EM, K_T, U_OC, R_BAT) <= h.min() + 1e-6
 
 
+@pytest.mark.parametrize("t_req, w, lam, t_fr", [
+    (60.0, 150.0, 2.6, 18.0), (150.0, 250.0, 2.6, 22.0), (20.0, 300.0, 2.55, 25.0), (5.0, 110.0, 2.62, 16.0),
+    (100.0, 160.0, 2.8, 17.0), (-30.0, 200.0, 2.7, 20.0), (-10.0, 250.0, 2.9, 20.0),
+])
+@pytest.mark.parametrize("r_bat", [R_BAT, 0.0])
+def test_an_interior_split_is_stationary_to_rounding(t_req, w, lam, t_fr, r_bat):
+    """Inside the limits dH/dT_ICE = w/eta - lambda dP_ech/dT_em vanishes, to rounding (eq. 2.18-2.20):
+    the split is the Hamiltonian's exact minimum, smooth in the state."""
+    t_ice, t_em = ecms_split(t_req, w, lam, -t_fr, 180.0, -135.0, 135.0, ETA_I, R_EM, K_T, U_OC, r_bat)
+    assert -t_fr < t_ice < 180.0 and -135.0 < t_em < 135.0
+    fuel_slope = w / ETA_I
+    slope = fuel_slope - lam * electrochemical_power_slope(t_em, w, R_EM, K_T, U_OC, r_bat)
+    assert abs(slope) <= 1e-10 * fuel_slope
+
+
 def test_cheap_electricity_drives_electrically_and_dear_electricity_charges():
     """lambda below ~1/eta favours the EM, far above it shifts the engine's load point up to charge."""
-    args = (-18.0, 180.0, -135.0, 135.0, 18.0, ETA_I, R_EM, K_T, U_OC, R_BAT)
+    args = (-18.0, 180.0, -135.0, 135.0, ETA_I, R_EM, K_T, U_OC, R_BAT)
     t_ice_cheap, _ = ecms_split(50.0, 200.0, 1.0, *args)
     t_ice_dear, t_em_dear = ecms_split(50.0, 200.0, 6.0, *args)
     assert t_ice_cheap == pytest.approx(-18.0)      # engine on fuel cut, EM carries the demand

@@ -9,15 +9,19 @@ T_em = T_req - T_ICE so as to minimise the Hamiltonian H = P_fuel + lambda P_ech
 - P_ech = U_oc i_b with U_oc i_b - R_b i_b^2 = P_el and P_el = T_em w + R_em (T_em / k_t)^2 (steady
   current): convex and increasing in T_em.
 
-H is therefore convex along the feasible split, and its minimum is found by bisection on dH/dT_ICE
-within the engine's, the EM's and the battery's limits, finished by a secant step (smooth in the state).
+H is convex along the feasible split. Its stationary point has a closed form: with a = 2 R_em / k_t^2
+and s = w + a T_em (dP_el/dT_em), dH/dT_ICE = 0 reads U_oc s = c sqrt(U_oc^2 - 4 R_b P_el) with
+c = w / (lambda eta), and P_el = (s^2 - w^2) / (2 a), so that
+
+    s = c sqrt((a U_oc^2 + 2 R_b w^2) / (a U_oc^2 + 2 R_b c^2)),    T_em = (s - w) / a.
+
+The split is that point clipped to the engine's, the EM's and the battery's limits: exact, and smooth
+in the state wherever no limit binds.
 """
 
 import math
 
 import numba as nb
-
-_BISECTIONS = 8  # then one secant step inside the final bracket
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -55,8 +59,8 @@ def hamiltonian(t_ice, t_req, w, lam, t_zero_fuel, eta, resistance, torque_const
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, t_zero_fuel, eta, resistance,
-               torque_constant, u_oc, r_bat):
+def ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, eta, resistance, torque_constant,
+               u_oc, r_bat):
     """(T_ICE, T_em) [N m] minimising H at input-shaft speed w with both torques within their limits.
 
     When the demand is beyond what both can give, the ICE takes its bound and the EM the rest
@@ -66,23 +70,21 @@ def ecms_split(t_req, w, lam, t_ice_min, t_ice_max, t_em_min, t_em_max, t_zero_f
     if lo >= hi:
         t_ice = t_ice_max if t_req > 0.0 else t_ice_min
         return t_ice, t_req - t_ice
-    fuel_slope = w / eta
-
-    def slope(t_ice):  # dH/dT_ICE, increasing in t_ice
-        return fuel_slope - lam * electrochemical_power_slope(t_req - t_ice, w, resistance, torque_constant,
-                                                              u_oc, r_bat)
-
-    if slope(lo) >= 0.0:
-        return lo, t_req - lo
-    if slope(hi) <= 0.0:
-        return hi, t_req - hi
-    a, b = lo, hi
-    for _ in range(_BISECTIONS):
-        m = 0.5 * (a + b)
-        if slope(m) > 0.0:
-            b = m
-        else:
-            a = m
-    sa, sb = slope(a), slope(b)
-    t_ice = a - sa * (b - a) / (sb - sa) if sb > sa else 0.5 * (a + b)
+    t_ice = min(max(t_req - stationary_em_torque(w, lam * eta, resistance, torque_constant, u_oc, r_bat), lo), hi)
     return t_ice, t_req - t_ice
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stationary_em_torque(w, lam_eta, resistance, torque_constant, u_oc, r_bat):
+    """EM torque [N m] at which lambda dP_ech/dT_em equals the fuel slope w / eta at speed w [rad/s]
+    (lam_eta = lambda eta); without copper loss, the limit of the same condition as a -> 0."""
+    c = w / lam_eta
+    a = 2.0 * resistance / (torque_constant * torque_constant)
+    r = max(r_bat, 0.0)
+    if a > 0.0:
+        s = c * math.sqrt((a * u_oc * u_oc + 2.0 * r * w * w) / (a * u_oc * u_oc + 2.0 * r * c * c))
+        return (s - w) / a
+    if r > 0.0:  # U_oc w = c sqrt(U_oc^2 - 4 R_b w T_em); flat at w = 0
+        return u_oc * u_oc * (1.0 - (w / c) ** 2) / (4.0 * r * w) if w != 0.0 else 0.0
+    # lossless: H is linear in the split, dH/dT_ICE = lambda (c - w); the EM takes all it can or nothing
+    return math.inf if c > w else (-math.inf if c < w else 0.0)
