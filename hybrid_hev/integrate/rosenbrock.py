@@ -5,7 +5,8 @@ The driveline of the thesis is stiff (the propeller-shaft damping reflected thro
 acts on a small final-drive inertia: an eigenvalue near -5000 1/s), so an explicit method would be
 held to sub-millisecond steps by stability alone. Here each step solves with W = I - h d J, where J is
 a finite-difference Jacobian of the first ``n_dyn`` (dynamic) states, kept while it serves and
-refreshed after a rejected step, every ``jac_every`` steps and at every call. The formula is a
+refreshed when a step is rejected twice in a row, every ``jac_every`` steps and at every call (a
+single rejection is most often a kink of the flow inside the step, which a new J does not mend). The formula is a
 W-method: its order does not depend on J being exact. Remaining states are quadratures (integrals of
 power): they take the same stages explicitly and stay outside error control.
 
@@ -140,6 +141,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     jacs = 0
     jac_age = jac_every  # force a Jacobian at the start
     h_lu = -1.0
+    rejected_in_row = 0
     out_n = out_n0
     capacity = out_t.shape[0]
 
@@ -221,12 +223,14 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         if not (err <= 1.0):
             rejected += 1
             h *= 0.2 if not np.isfinite(err) else max(0.2, 0.8 * err ** (-1.0 / 3.0))
-            if jac_age > 0:  # a Jacobian from an earlier point may be the cause; a fresh one is kept
+            rejected_in_row += 1
+            if jac_age > 0 and rejected_in_row >= 2:  # a Jacobian from an earlier point may be the cause
                 jac_age = jac_every
             if h < _H_MIN:
                 return STATUS_STEP_FAIL, t, x, -1, h, out_n, out_next, steps, rejected, evals, jacs
             continue
         steps += 1
+        rejected_in_row = 0
         jac_age += 1
         # --- guards at the step end and along the dense output
         guard_values(sig, g_index, g_sign, g_thr, g_nterm, g_new)
