@@ -73,7 +73,10 @@ class SimulationOptions:
 # typical magnitude of each dynamic state, so that one atol fits all [unit of the state]
 _ATOL_SCALE = np.ones(N_DYNAMIC)
 _ATOL_SCALE[[X_W_E, X_W_IN, X_W_T, X_W_F, X_W_W, X_W_EM]] = 100.0
-_ATOL_SCALE[[X_PHI_P, X_PHI_D]] = 0.1
+# shaft twists: on the bundled cycles |phi_p| reaches 0.06-0.08 rad, |phi_d| 1.1-1.6 rad (95th percentile
+# 0.3-0.7 rad), the drive shaft being five times softer and carrying the final drive's torque
+_ATOL_SCALE[X_PHI_P] = 0.1
+_ATOL_SCALE[X_PHI_D] = 1.0
 _ATOL_SCALE[X_I_EM] = 100.0
 _ATOL_SCALE[X_SOC] = 0.01
 _ATOL_SCALE[[X_Z_DRIVER]] = 1.0
