@@ -18,6 +18,7 @@ catalyst (the catalyst converts only after its light-off time) or warm; without 
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import os
 from dataclasses import dataclass
@@ -180,6 +181,12 @@ def _load_bundled(name: str) -> DriveCycle:
             f"unknown cycle '{name}': {suggestion}bundled cycles: {', '.join(names)}; "
             "or give a path to a CSV file"
         )
+    return _parsed_bundled(key)
+
+
+@functools.cache
+def _parsed_bundled(key: str) -> DriveCycle:
+    """The bundled cycle ``key``, parsed once per process (a DriveCycle is immutable)."""
     text = files(_BUNDLED_PACKAGE).joinpath(f"{key}.csv").read_text(encoding="utf-8")
     return _parse(text, name=key, source=f"bundled:{key}")
 

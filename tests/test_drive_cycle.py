@@ -65,6 +65,14 @@ def test_bare_name_is_case_insensitive():
     np.testing.assert_array_equal(upper.speed_mps, lower.speed_mps)
 
 
+def test_a_bundled_cycle_is_parsed_once_and_cannot_be_changed():
+    """Bundled cycles are package data: every load returns the one parsed, read-only cycle."""
+    first, again = load_cycle("ftp75"), load_cycle("FTP75")
+    assert again is first
+    with pytest.raises(ValueError, match="read-only"):
+        first.speed_mps[0] = 1.0
+
+
 def test_unknown_name_suggests_closest_bundled_cycle():
     with pytest.raises(CycleError) as excinfo:
         load_cycle("ftp57")
