@@ -43,6 +43,15 @@ def test_an_interior_split_is_stationary_to_rounding(t_req, w, lam, t_fr, r_bat)
     assert abs(slope) <= 1e-10 * fuel_slope
 
 
+@pytest.mark.parametrize("t_req, w, lam", [(60.0, 150.0, 2.6), (20.0, 300.0, 2.55)])
+def test_without_copper_loss_the_split_is_still_stationary(t_req, w, lam):
+    """R_em = 0 takes the closed form's limit a -> 0: the battery's loss alone makes H convex."""
+    t_ice, t_em = ecms_split(t_req, w, lam, -18.0, 180.0, -135.0, 135.0, ETA_I, 0.0, K_T, U_OC, R_BAT)
+    assert -18.0 < t_ice < 180.0 and -135.0 < t_em < 135.0
+    slope = w / ETA_I - lam * electrochemical_power_slope(t_em, w, 0.0, K_T, U_OC, R_BAT)
+    assert abs(slope) <= 1e-10 * w / ETA_I
+
+
 def test_cheap_electricity_drives_electrically_and_dear_electricity_charges():
     """lambda below ~1/eta favours the EM, far above it shifts the engine's load point up to charge."""
     args = (-18.0, 180.0, -135.0, 135.0, ETA_I, R_EM, K_T, U_OC, R_BAT)

@@ -84,7 +84,7 @@ def stationary_em_torque(w, lam_eta, resistance, torque_constant, u_oc, r_bat):
     if a > 0.0:
         s = c * math.sqrt((a * u_oc * u_oc + 2.0 * r * w * w) / (a * u_oc * u_oc + 2.0 * r * c * c))
         return (s - w) / a
-    if r > 0.0:  # U_oc w = c sqrt(U_oc^2 - 4 R_b w T_em); flat at w = 0
-        return u_oc * u_oc * (1.0 - (w / c) ** 2) / (4.0 * r * w) if w != 0.0 else 0.0
+    if r > 0.0:  # U_oc w = c sqrt(U_oc^2 - 4 R_b w T_em), w / c = lambda eta; flat at w = 0
+        return u_oc * u_oc * (1.0 - lam_eta * lam_eta) / (4.0 * r * w) if w != 0.0 else 0.0
     # lossless: H is linear in the split, dH/dT_ICE = lambda (c - w); the EM takes all it can or nothing
     return math.inf if c > w else (-math.inf if c < w else 0.0)

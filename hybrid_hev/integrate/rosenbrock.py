@@ -6,9 +6,9 @@ acts on a small final-drive inertia: an eigenvalue near -5000 1/s), so an explic
 held to sub-millisecond steps by stability alone. Here each step solves with W = I - h d J, where J is
 a finite-difference Jacobian of the first ``n_dyn`` (dynamic) states, kept while it serves and
 refreshed when a step is rejected twice in a row, every ``jac_every`` steps and at every call (a
-single rejection is most often a kink of the flow inside the step, which a new J does not mend). The formula is a
-W-method: its order does not depend on J being exact. Remaining states are quadratures (integrals of
-power): they take the same stages explicitly and stay outside error control.
+single rejection is most often a kink of the flow inside the step, which a new J does not mend).
+The formula is a W-method: its order does not depend on J being exact. Remaining states are
+quadratures (integrals of power): they take the same stages explicitly and stay outside error control.
 
 ``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)``. It is
 inlined into a compiled caller, so that a caller naming the flow as a global (``powertrain.advance``)
