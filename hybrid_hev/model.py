@@ -37,7 +37,7 @@ from .physics.battery import current_for_power, open_circuit_voltage
 from .physics.clutch import dissipated_power, engagement_capacity, slipping_torque
 from .physics.driveline import shaft_torque
 from .physics.emissions import species_mass_flows
-from .physics.engine import full_load_torque, indicated_torque, motoring_torque, steady_fuel_line
+from .physics.engine import full_load_torque, indicated_torque, motoring_torque, steady_fuel_efficiency
 from .physics.machine import current_controller_voltage, current_derivative, current_limit
 from .physics.resistance import aerodynamic_force, grade_force, rolling_force
 from .physics.tables import cycle_reference
@@ -126,7 +126,7 @@ def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
     t_ice_cap = p.clutch_actuation_split_limit * p.clutch_max_torque_nm
     if mode == MODE_HYBRID:  # ECMS (2.18-2.20) at the input-shaft speed the engine runs at once coupled
         t_wot_in = full_load_torque(w_in, p.engine_full_load_speed_rad_s, p.engine_full_load_torque_nm)
-        eta_fuel = steady_fuel_line(w_in, e)[1]
+        eta_fuel = steady_fuel_efficiency(w_in, e)
         t_ice_req, t_em_req = ecms_split(t_req, w_in, p.supervisor_ecms_lambda, motoring_torque(w_in, e),
                                          min(t_wot_in, t_ice_cap), k_t * i_min, k_t * i_max, eta_fuel,
                                          p.machine_resistance_ohm, k_t, u_oc, p.battery_internal_resistance_ohm)

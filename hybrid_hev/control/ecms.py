@@ -5,7 +5,7 @@ T_em = T_req - T_ICE so as to minimise the Hamiltonian H = P_fuel + lambda P_ech
 (eq. 2.20). Both powers come from the model's own equations:
 
 - P_fuel = (T_ICE + T_0) w / eta: the steady fuel power of the mean value engine at lambda = 1,
-  linear in T_ICE (``physics.engine.steady_fuel_line`` gives T_0 and eta);
+  linear in T_ICE (``physics.engine.steady_fuel_line`` gives T_0 and eta; the split needs only eta);
 - P_ech = U_oc i_b with U_oc i_b - R_b i_b^2 = P_el and P_el = T_em w + R_em (T_em / k_t)^2 (steady
   current): convex and increasing in T_em.
 

@@ -176,10 +176,17 @@ def full_load_torque(speed, wot_speeds, wot_torques):
 def steady_fuel_line(speed, e):
     """(T_0, eta_eff): steady fuel power P_fuel = (T_ICE + T_0) w / eta_eff of the engine at lambda = 1
     above fuel cut [N m, -]. Pumping depends on p_im, which grows with torque: eta_eff = eta_i (c + k) / c."""
+    t_fr = friction_torque(speed, e.displacement_m3, e.friction_mep_pa)
+    return t_fr + e.displacement_m3 / (4.0 * math.pi) * e.ambient_pressure_pa, steady_fuel_efficiency(speed, e)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def steady_fuel_efficiency(speed, e):
+    """eta_eff of :func:`steady_fuel_line` [-]: the slope w / eta_eff of the steady fuel power in T_ICE,
+    all the ECMS split needs."""
     k = e.displacement_m3 / (4.0 * math.pi)
     c = torque_per_pressure(speed, e)
-    t_fr = friction_torque(speed, e.displacement_m3, e.friction_mep_pa)
-    return t_fr + k * e.ambient_pressure_pa, e.indicated_efficiency * (c + k) / c
+    return e.indicated_efficiency * (c + k) / c
 
 
 @nb.njit(cache=True, error_model="numpy")
