@@ -42,6 +42,10 @@ STATUS_STEP_FAIL = 3  # the step size fell below the minimum
 _D = 1.0 / (2.0 + math.sqrt(2.0))
 _E32 = 6.0 + math.sqrt(2.0)
 _H_MIN = 1e-12
+# the step size is kept (and with it the factorization of W) while the controller's proposal lies in
+# this band: at the low end the step used (0.8 / 0.9)**3 = 70 % of the tolerance
+_KEEP_LOW = 0.9
+_KEEP_HIGH = 1.2
 _N_SIG = 16
 _N_AUX = 16
 
@@ -304,5 +308,5 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         if h < h_want:  # cut short by a breakpoint: resume with the step that was wanted
             h_next = max(h_next, h_want)
         # keep the factorization when the change would be small
-        h = h if 1.0 <= h_next / h <= 1.2 else h_next
+        h = h if _KEEP_LOW <= h_next / h <= _KEEP_HIGH else h_next
     return STATUS_STOP, t, x, -1, h, out_n, out_next, steps, rejected, evals, jacs
