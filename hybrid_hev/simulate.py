@@ -77,7 +77,9 @@ _ATOL_SCALE[[X_W_E, X_W_IN, X_W_T, X_W_F, X_W_W, X_W_EM]] = 100.0
 # 0.3-0.7 rad), the drive shaft being five times softer and carrying the final drive's torque
 _ATOL_SCALE[X_PHI_P] = 0.1
 _ATOL_SCALE[X_PHI_D] = 1.0
-_ATOL_SCALE[X_I_EM] = 100.0
+# EM current: 1000 A, so that at atol = 1e-6 its tolerance as torque (k_t = 0.45 N m/A: 0.45 mN m) matches the
+# propeller shaft's (5000 N m/rad x 1e-7 rad = 0.5 mN m; the drive shaft's is 1 mN m)
+_ATOL_SCALE[X_I_EM] = 1000.0
 _ATOL_SCALE[X_SOC] = 0.01
 _ATOL_SCALE[[X_Z_DRIVER]] = 1.0
 _ATOL_SCALE[[X_Z_ENGINE]] = 10.0
