@@ -89,21 +89,22 @@ _ATOL_SCALE[[X_LAMBDA_DELAY, X_LAMBDA_SENSOR]] = 1.0
 _ATOL_SCALE[X_Z_LAMBDA] = 0.1
 
 
-def _guard_arrays(params, q, d, edges: list[Edge]):
-    """Compile the guards of ``edges`` into the integrator's arrays (thresholds resolved now)."""
+def _guard_structure(edges: list[Edge]):
+    """The integrator's arrays of the guards of ``edges`` but for the thresholds: (signal index, sign,
+    number of terms) per edge and term, and (edge, term, threshold function) of every term."""
     n = len(edges)
     k = max([len(e.conditions) for e in edges] + [1])
     index = np.zeros((n, k), dtype=np.int64)
     sign = np.zeros((n, k))
-    thr = np.zeros((n, k))
     nterm = np.zeros(n, dtype=np.int64)
+    thresholds = []
     for i, e in enumerate(edges):
         nterm[i] = len(e.conditions)
         for j, c in enumerate(e.conditions):
             index[i, j] = c.signal
             sign[i, j] = c.sign
-            thr[i, j] = c.threshold(params, q, d)
-    return index, sign, thr, nterm
+            thresholds.append((i, j, c.threshold))
+    return index, sign, nterm, thresholds
 
 
 class Simulation:
@@ -166,6 +167,12 @@ class Simulation:
         # compiled code called from this run's loop, without type dispatch after the first call
         self._evaluate = DirectCall(evaluate)
         self._integrate = DirectCall(powertrain.advance)
+        self._guard_values = DirectCall(rosenbrock.guard_values)
+        # by discrete state: its enabled edges and their guards' structure (both depend on it alone)
+        self._guard_plans: dict[bytes, tuple] = {}
+        # the enabled edges of the settled location and their guards' arrays, for the next stretch
+        self._candidates: list[tuple[int, Edge]] = []
+        self._guards: tuple[np.ndarray, ...] = ()
 
     # --- model access at events -------------------------------------------------------------
     def evaluate(self, d: np.ndarray | None = None):
@@ -212,21 +219,36 @@ class Simulation:
             self.time_in["gear"][str(int(self.d[D_GEAR]))] += dt
         self._t_mark = self.t
 
-    def _guard_positive(self, edge: Edge, sig: np.ndarray) -> bool:
-        return all(c.sign * (sig[c.signal] - c.threshold(self.p, self.q, self.d)) > 0.0 for c in edge.conditions)
+    def _location_guards(self):
+        """The edges enabled in the current discrete state, by priority, and the integrator's arrays
+        of their guards, with the thresholds resolved from the parameters, memory and state now."""
+        key = self.d.tobytes()
+        plan = self._guard_plans.get(key)
+        if plan is None:
+            candidates = self.automaton.enabled_candidates(self.d)
+            plan = self._guard_plans[key] = (candidates, _guard_structure([e for _, e in candidates]))
+        candidates, (index, sign, nterm, thresholds) = plan
+        thr = np.zeros(index.shape)
+        for i, j, threshold in thresholds:
+            thr[i, j] = threshold(self.p, self.q, self.d)
+        return candidates, (index, sign, thr, nterm)
 
     def _settle(self) -> None:
-        """Fire every edge enabled at the current instant, by priority, until none is."""
+        """Fire every edge enabled at the current instant, by priority, until none is; keep the
+        candidates and their guards' arrays for the stretch that follows."""
         fired: list[str] = []
         while True:
+            candidates, guards = self._location_guards()
             _, sig, _ = self.evaluate()
-            for index, edge in self.automaton.enabled_candidates(self.d):
-                if self._guard_positive(edge, sig):
-                    self._fire(index, edge)
-                    fired.append(edge.label)
-                    break
-            else:
+            values = np.empty(len(candidates))
+            self._guard_values(sig, *guards, values)  # an edge without conditions is +inf: it fires
+            positive = np.flatnonzero(values > 0.0)
+            if not positive.size:
+                self._candidates, self._guards = candidates, guards
                 return
+            index, edge = candidates[positive[0]]
+            self._fire(index, edge)
+            fired.append(edge.label)
             if len(fired) > self.options.max_instant_events:
                 loops = ", ".join(dict.fromkeys(fired[-10:]))
                 raise ChatteringError(f"t = {self.t:.6f} s: more than {self.options.max_instant_events} transitions "
@@ -288,9 +310,9 @@ class Simulation:
         self._rows.append(self.t, self.x, self.d, self.q)
 
     def _advance(self) -> None:
-        candidates = [(i, e) for i, e in self.automaton.enabled_candidates(self.d) if e.conditions]
-        edges = [e for _, e in candidates]
-        g_index, g_sign, g_thr, g_nterm = _guard_arrays(self.p, self.q, self.d, edges)
+        """Integrate to the first event of the settled location (its guards are all non-positive now)."""
+        candidates = self._candidates
+        g_index, g_sign, g_thr, g_nterm = self._guards
         o = self.options
         buf_t, buf_x = self._buf_t, self._buf_x
         wall = _time.perf_counter()

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 import hybrid_hev as hh
-from hybrid_hev.layout import CLUTCH_LOCKED, MODE_CHARGING, MODE_HYBRID, MODE_STANDSTILL
+from hybrid_hev.layout import (CLUTCH_LOCKED, D_CLUTCH, D_GEAR, D_MODE, D_SHIFT_TARGET, MODE_CHARGING, MODE_HYBRID,
+                               MODE_STANDSTILL, N_MEMORY)
 
 CYCLES = ("eudc", "ftp75")
 DRIVING = [(c, s) for c in CYCLES for s in ("hybrid", "ice")]
@@ -515,3 +516,29 @@ def test_an_unknown_option_is_named_with_the_closest_known_one():
         hh.simulate("eudc", strategy="ice", lambda_=2.6)
     with pytest.raises(TypeError, match=r"unknown option 'rtoll' \(did you mean 'rtol'\?\)"):
         hh.simulate("eudc", strategy="ice", rtoll=1e-4)
+
+
+def test_the_guards_follow_the_discrete_state_and_memory_when_changed_in_place():
+    """The enabled edges are kept per discrete state, the thresholds resolved at every call: the same
+    arrays changed in place give the new state's edges and thresholds from the new memory."""
+    sim = hh.Simulation(hh.load_cycle("eudc"), hh.load_vehicle(), "hybrid")
+    rng = np.random.default_rng(0)
+    edge_sets, memory_thresholds = set(), 0
+    for mode in sim.automaton.modes.values():
+        for clutch in mode.clutch_substates:
+            for gear, target in ((0, 0), (2, 0), (0, 3)):
+                sim.d[[D_MODE, D_CLUTCH, D_GEAR, D_SHIFT_TARGET]] = mode.number, clutch, gear, target
+                thresholds = []
+                for _ in range(2):
+                    sim.q[:] = rng.uniform(0.0, 100.0, N_MEMORY)
+                    candidates, (index, sign, thr, nterm) = sim._location_guards()
+                    assert candidates == sim.automaton.enabled_candidates(sim.d.copy())
+                    for i, (_, edge) in enumerate(candidates):
+                        assert nterm[i] == len(edge.conditions)
+                        for j, c in enumerate(edge.conditions):
+                            assert (index[i, j], sign[i, j]) == (c.signal, c.sign)
+                            assert thr[i, j] == c.threshold(sim.p, sim.q, sim.d)
+                    thresholds.append(thr.copy())
+                    edge_sets.add(tuple(i for i, _ in candidates))
+                memory_thresholds += int(not np.array_equal(*thresholds))
+    assert len(edge_sets) > 10 and memory_thresholds > 0  # the states and memories above do differ
