@@ -409,3 +409,42 @@ def test_quadrature_dense_output_is_exact_for_a_linear_integrand():
         status, t, x, fired, *_ = integrate(piecewise_rate_model, [0.0, 0.0], 3.0, p, n_dyn=n_dyn, rtol=1e-3,
                                             atol=1e-3, guards=[(0, 1.0, 1.5)], h_init=1.0, h_max=1.0)
         assert status == rosenbrock.STATUS_EVENT and x[1] == pytest.approx(0.5 * t ** 2, abs=1e-9)
+
+
+# --- 5. the Jacobian kept while it still predicts the flow --------------------------------------------
+
+def test_jacobian_fit_is_exact_for_a_linear_flow_and_misses_a_wrong_jacobian():
+    """f = A x + b t changes by A dx + b h over a step: the exact Jacobian and time derivative predict
+    it exactly, a Jacobian 10 % off misses by 10 % of the change (more than the 5 % allowed)."""
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=(3, 3)), rng.normal(size=3)
+    x, dx, h = rng.normal(size=3), 1e-3 * rng.normal(size=3), 1e-3
+    df = a @ dx + b * h
+    scale = np.full(3, 1e-6)
+    assert rosenbrock.jacobian_still_fits(a, b, dx, df, h, x, scale, 1e-5, 3)
+    assert not rosenbrock.jacobian_still_fits(1.1 * a, 1.1 * b, dx, df, h, x, scale, 1e-5, 3)
+    assert rosenbrock.jacobian_still_fits(1.03 * a, 1.03 * b, dx, df, h, x, scale, 1e-5, 3)
+
+
+@nb.njit
+def pendulum_model(t, x, d, q, p, data, dxdt, sig, aux):
+    """theta'' = -k sin(theta), or its linearization -k theta when p[0] = 0; k = p[1] [1/s^2]."""
+    dxdt[0] = x[1]
+    dxdt[1] = -p[1] * (math.sin(x[0]) if p[0] > 0.5 else x[0])
+
+
+def pendulum_steps_and_jacobians(nonlinear: bool, amplitude: float, t_stop: float = 20.0):
+    g_index, g_sign, g_thr, g_nterm = guard_table(())
+    result = rosenbrock.advance(
+        pendulum_model, 0.0, np.array([amplitude, 0.0]), t_stop, NO_DISCRETE, NO_MEMORY,
+        np.array([float(nonlinear), 40.0]), NO_DATA, NO_BREAKS, g_index, g_sign, g_thr, g_nterm, 1e-6,
+        np.full(2, 1e-8), 2, 1e-3, 0.05, 0.0, 1e-12, 20, 1e9, math.inf, np.empty(1), np.empty((1, 2)), 0)
+    assert result[0] == rosenbrock.STATUS_STOP
+    return result[7], result[10]
+
+
+def test_a_jacobian_that_still_predicts_the_flow_is_kept_and_one_that_does_not_is_refreshed():
+    steps, jacobians = pendulum_steps_and_jacobians(False, 1.0)  # linear: the first Jacobian is exact throughout
+    assert steps > 400 and jacobians == 1
+    steps, jacobians = pendulum_steps_and_jacobians(True, 2.5)  # swinging to 143 degrees: its Jacobian changes
+    assert jacobians > steps / 30  # refreshed at least once per 20 + 10 steps on average

@@ -5,8 +5,9 @@ The driveline of the thesis is stiff (the propeller-shaft damping reflected thro
 acts on a small final-drive inertia: an eigenvalue near -5000 1/s), so an explicit method would be
 held to sub-millisecond steps by stability alone. Here each step solves with W = I - h d J, where J is
 a finite-difference Jacobian of the first ``n_dyn`` (dynamic) states, kept while it serves and
-refreshed when a step is rejected twice in a row, every ``jac_every`` steps and at every call (a
-single rejection is most often a kink of the flow inside the step, which a new J does not mend).
+refreshed when a step is rejected twice in a row (a single rejection is most often a kink of the
+flow inside the step, which a new J does not mend), at every call, and every ``jac_every`` steps
+unless it still predicts the change of the flow over the last step (:func:`jacobian_still_fits`).
 The formula is a W-method: its order does not depend on J being exact. Remaining states are
 quadratures (integrals of power): they take the same stages explicitly and stay outside error control.
 
@@ -46,6 +47,9 @@ _H_MIN = 1e-12
 # this band: at the low end the step used (0.8 / 0.9)**3 = 70 % of the tolerance
 _KEEP_LOW = 0.9
 _KEEP_HIGH = 1.2
+# a Jacobian due for its refresh is kept for half a refresh period more while it predicts the change
+# of the flow over the last accepted step to within this share of that change
+_JAC_FIT = 0.05
 _N_SIG = 16
 _N_AUX = 16
 
@@ -60,6 +64,23 @@ def guard_values(sig, g_index, g_sign, g_thr, g_nterm, out):
             if v < g:
                 g = v
         out[e] = g
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def jacobian_still_fits(jac, dfdt, dx, df, h, x, atol, rtol, n_dyn):
+    """Whether the step's change of the flow of the dynamic states, ``df`` for the change ``dx`` over
+    ``h`` seconds, is predicted by ``jac dx + h dfdt`` to within _JAC_FIT of it, each state weighted as
+    in the error estimate."""
+    miss = 0.0
+    change = 0.0
+    for i in range(n_dyn):
+        predicted = h * dfdt[i]
+        for j in range(n_dyn):
+            predicted += jac[i, j] * dx[j]
+        scale = atol[i] + rtol * abs(x[i])
+        miss += ((df[i] - predicted) / scale) ** 2
+        change += (df[i] / scale) ** 2
+    return miss <= _JAC_FIT * _JAC_FIT * change
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -129,6 +150,9 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     g_new = np.empty(n_guard)
     masked = np.zeros(n_guard, dtype=np.bool_)
     masked_at_ta = np.zeros(n_guard, dtype=np.bool_)
+    dx_last = np.empty(n_dyn)  # the last accepted step: its change of the dynamic states ...
+    df_last = np.empty(n_dyn)  # ... and of their derivatives, over h_last seconds
+    h_last = 0.0
 
     t = t0
     model(t, x, d, q, p, data, f0, sig, aux)
@@ -143,7 +167,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     steps = 0
     rejected = 0
     jacs = 0
-    jac_age = jac_every  # force a Jacobian at the start
+    jac_age = 0
+    jac_wanted = True  # a Jacobian at the start
     h_lu = -1.0
     rejected_in_row = 0
     out_n = out_n0
@@ -163,7 +188,10 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         t_new = t + h if t_end - t > h else t_end
         h = t_new - t
         # --- Jacobian of the dynamic block and the time derivative, by forward differences
-        if jac_age >= jac_every:
+        if (jac_age >= jac_every and not jac_wanted and h_last > 0.0
+                and jacobian_still_fits(jac, dfdt, dx_last, df_last, h_last, x, atol, rtol, n_dyn)):
+            jac_age = jac_every - jac_every // 2
+        if jac_age >= jac_every or jac_wanted:
             for j in range(n_dyn):
                 delta = 1.49e-8 * max(abs(x[j]), atol[j] / rtol if rtol > 0.0 else 1.0)
                 for i in range(n):
@@ -179,6 +207,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             evals += n_dyn + 1
             jacs += 1
             jac_age = 0
+            jac_wanted = False
             h_lu = -1.0
         if h != h_lu:
             for i in range(n_dyn):
@@ -229,7 +258,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             h *= 0.2 if not np.isfinite(err) else max(0.2, 0.8 * err ** (-1.0 / 3.0))
             rejected_in_row += 1
             if jac_age > 0 and rejected_in_row >= 2:  # a Jacobian from an earlier point may be the cause
-                jac_age = jac_every
+                jac_wanted = True
             if h < _H_MIN:
                 return STATUS_STEP_FAIL, t, x, -1, h, out_n, out_next, steps, rejected, evals, jacs
             continue
@@ -299,6 +328,10 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         # --- accept: output samples, then move on
         out_n, out_next = _write_samples(t, h, x, k1, k2, f0, f1, n_dyn, t_new, out_dt, out_next, out_t, out_x,
                                          out_n, y)
+        for i in range(n_dyn):
+            dx_last[i] = y1[i] - x[i]
+            df_last[i] = f2[i] - f0[i]
+        h_last = h
         t = t_new
         for i in range(n):
             x[i] = y1[i]
