@@ -150,8 +150,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     g_new = np.empty(n_guard)
     masked = np.zeros(n_guard, dtype=np.bool_)
     masked_at_ta = np.zeros(n_guard, dtype=np.bool_)
-    dx_last = np.empty(n_dyn)  # the last accepted step: its change of the dynamic states ...
-    df_last = np.empty(n_dyn)  # ... and of their derivatives, over h_last seconds
+    dx_last = np.empty(n_dyn)  # the accepted step that made the Jacobian due: its change of the
+    df_last = np.empty(n_dyn)  # dynamic states and of their derivatives, over h_last seconds
     h_last = 0.0
 
     t = t0
@@ -328,10 +328,11 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         # --- accept: output samples, then move on
         out_n, out_next = _write_samples(t, h, x, k1, k2, f0, f1, n_dyn, t_new, out_dt, out_next, out_t, out_x,
                                          out_n, y)
-        for i in range(n_dyn):
-            dx_last[i] = y1[i] - x[i]
-            df_last[i] = f2[i] - f0[i]
-        h_last = h
+        if jac_age >= jac_every:  # the fit test before the next step needs this one
+            for i in range(n_dyn):
+                dx_last[i] = y1[i] - x[i]
+                df_last[i] = f2[i] - f0[i]
+            h_last = h
         t = t_new
         for i in range(n):
             x[i] = y1[i]
