@@ -3,8 +3,10 @@
 The matrices are sparse (most entries of the powertrain's Jacobian are exact zeros, and so are most
 entries of its factors), so the factorization skips zero multipliers and zero entries of the pivot
 row, and records the nonzero pattern of the factors for the solves. Every sum runs over the same
-terms in the same order as the dense algorithm, less terms that are exact zeros: the results are the
-dense algorithm's (up to the sign of a zero).
+terms in the same order as the dense algorithm, less terms that are exact zeros.
+
+U's diagonal is stored as its reciprocals: the back substitution is a chain of dependent operations,
+and a multiplication is a few cycles of it where a division is a dozen or more.
 """
 
 import numba as nb
@@ -12,7 +14,8 @@ import numba as nb
 
 @nb.njit(cache=True, error_model="numpy")
 def lu_factor(a, pattern):
-    """Factor the square matrix ``a`` in place (L unit lower, U upper). ``pattern`` (integers, shape
+    """Factor the square matrix ``a`` in place (L unit lower, U upper with the reciprocals of its
+    diagonal on the diagonal). ``pattern`` (integers, shape
     (2, n, n + 1)) receives the nonzeros of L (``pattern[0]``) and of U above its diagonal
     (``pattern[1]``): row i holds their count, then their columns in increasing order. L's row k has
     at most k nonzeros, so the last place of ``pattern[0, k]`` holds the row swapped with row k at
@@ -40,6 +43,7 @@ def lu_factor(a, pattern):
                 pattern[1, k, m] = j
         pattern[1, k, 0] = m
         inv = 1.0 / a[k, k]
+        a[k, k] = inv
         for i in range(k + 1, n):
             a[i, k] *= inv
             f = a[i, k]
@@ -79,4 +83,4 @@ def lu_solve(lu, pattern, b):
         for c in range(1, pattern[1, i, 0] + 1):
             j = pattern[1, i, c]
             s -= lu[i, j] * b[j]
-        b[i] = s / lu[i, i]
+        b[i] = s * lu[i, i]
