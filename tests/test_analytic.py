@@ -320,6 +320,46 @@ def test_guard_positive_inside_one_step_is_found_by_dense_checks():
     assert 0.0 < x[0] / amplitude - THRESHOLD < 1e-9  # bisected to the positive side, just past it
 
 
+def search_evaluations(model, x0, p, guards, t_stop, n_dyn):
+    """(time of the event, evaluations the search for it took): the same run with the event located
+    to 1e-12 s and to 1 ms, the guards checked every 1 ms (the coarse tolerance ends the search at
+    once; the steps before the event are the same)."""
+    g_index, g_sign, g_thr, g_nterm = guard_table(guards)
+    evaluations = {}
+    for event_tol in (1e-3, 1e-12):
+        status, t, *_, evals, _jac = rosenbrock.advance(
+            model, 0.0, np.asarray(x0, dtype=np.float64), t_stop, NO_DISCRETE, NO_MEMORY, p, NO_DATA, NO_BREAKS,
+            g_index, g_sign, g_thr, g_nterm, 1e-3, np.full(n_dyn, 1e-8), n_dyn, 0.1, 1.0, 1e-3, event_tol, 20, 1e9,
+            math.inf, np.empty(1), np.empty((1, len(x0))), 0)
+        assert status == rosenbrock.STATUS_EVENT
+        evaluations[event_tol] = evals
+    return t, evaluations[1e-12] - evaluations[1e-3]
+
+
+def test_a_smooth_crossing_is_located_in_a_few_evaluations():
+    """From its 1 ms check interval to 1e-12 s, bisection would take 30 evaluations."""
+    t, evals = search_evaluations(oscillator_model, [0.0, 0.05 * OMEGA], np.array([OMEGA, 0.05, 0.0]),
+                                  [EXACT_GUARD], 2.0, 2)
+    assert abs(t - (FIRST_PEAK - HALF_WIDTH)) < 1e-9
+    assert 0 < evals <= 6
+
+
+@nb.njit
+def clock_model(t, x, d, q, p, data, dxdt, sig, aux):
+    """x' = 1; signal 0 crosses zero at x = 0.5123 along a parabola, signal 1 stays at -1e-3."""
+    dxdt[0] = 1.0
+    sig[0] = x[0] * x[0] - 0.5123 ** 2
+    sig[1] = -1e-3
+
+
+def test_the_search_follows_the_guard_that_crosses_not_the_largest_before_it():
+    """Before the crossing the other guard is the larger (-1e-3 against about -1e-3 to 0): a search
+    on the largest guard value would see a flat line and bisect."""
+    t, evals = search_evaluations(clock_model, [0.0], np.zeros(1), [(0, 1.0, 0.0), (1, 1.0, 0.0)], 1.0, 1)
+    assert abs(t - 0.5123) < 1e-11
+    assert 0 < evals <= 6
+
+
 def test_state_guard_crossing_at_analytic_time_with_tight_tolerance():
     """With rtol 1e-13 the integrated crossing is within 1e-9 s of (pi/2 - acos(0.999)) / omega."""
     status, t, *_ = run_oscillator(0.0, [STATE_GUARD], guard_dt=1e-3, rtol=1e-13, atol=1e-15)

@@ -20,8 +20,11 @@ is their minimum and its edge fires when it becomes positive. Guarantees:
 - guards are checked on the dense output at least every ``guard_dt`` seconds and at every step end:
   a guard that is positive for longer than ``guard_dt`` inside one step is found even if it is
   negative again at the step's end;
-- the crossing is located by bisection to ``event_tol`` seconds and the state returned lies on the
-  positive side;
+- the crossing is located to ``event_tol`` seconds and the state returned lies on the positive side:
+  regula falsi on the unmasked guard that is largest at the bracket's positive end, the ends
+  weighted by Anderson and Bjorck's rule, kept at least ``event_tol / 2`` inside the bracket, while
+  bisection could still finish within four evaluations more than it needs from the start (a few
+  evaluations where the guard is smooth, at worst four more than bisection);
 - a guard already positive when ``advance`` starts is masked until it has been non-positive once, so
   a guard never re-fires at the point the search restarts from (the root search inside a check
   interval uses the masks as they were at the interval's start);
@@ -50,6 +53,8 @@ _KEEP_HIGH = 1.2
 # a Jacobian due for its refresh is kept for half a refresh period more while it predicts the change
 # of the flow over the last accepted step to within this share of that change
 _JAC_FIT = 0.05
+# evaluations the search for a crossing may take beyond those of bisection
+_SEARCH_SPARE = 4
 _N_SIG = 16
 _N_AUX = 16
 
@@ -64,6 +69,25 @@ def guard_values(sig, g_index, g_sign, g_thr, g_nterm, out):
             if v < g:
                 g = v
         out[e] = g
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _bisections(width, tol):
+    """How many bisections take a bracket of ``width`` to at most ``tol``."""
+    return max(0, int(math.ceil(math.log2(width / tol))))
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _largest_unmasked(g, masked):
+    """The index of the largest value among the unmasked guards (NaN counts as -inf); call it with
+    one unmasked guard at least."""
+    largest = -1
+    value = -np.inf
+    for e in range(g.shape[0]):
+        if not masked[e] and (largest < 0 or g[e] > value):
+            largest = e
+            value = g[e] if not math.isnan(g[e]) else -np.inf
+    return largest
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -148,6 +172,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     aux = np.zeros(_N_AUX)
     g_now = np.empty(n_guard)
     g_new = np.empty(n_guard)
+    g_ta = np.empty(n_guard)  # the guards at the start and the end of the interval searched
+    g_tb = np.empty(n_guard)
     masked = np.zeros(n_guard, dtype=np.bool_)
     masked_at_ta = np.zeros(n_guard, dtype=np.bool_)
     dx_last = np.empty(n_dyn)  # the accepted step that made the Jacobian due: its change of the
@@ -273,6 +299,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         ta = t
         tb = -1.0
         for j in range(1, n_sub + 1):
+            for e in range(n_guard):
+                g_ta[e] = g_now[e]
             if j < n_sub:
                 tj = t + (t_new - t) * j / n_sub
                 dense(t, h, x, k1, k2, f0, f1, n_dyn, tj, xs)
@@ -296,22 +324,48 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                 break
             ta = tj
         if tb >= 0.0:
-            # --- bisection for the earliest time any unmasked guard is positive, within [ta, tb]
+            # --- the earliest time any unmasked guard is positive, within [ta, tb]: regula falsi on
+            # the unmasked guard largest at tb (fa <= 0 < fb), its ends weighted by Anderson-Bjorck
+            for e in range(n_guard):
+                g_tb[e] = g_now[e]
+            wa = 1.0
+            wb = 1.0
+            kept = 0  # the end the last step kept: -1 ta, +1 tb
+            searches = 0
+            budget = _bisections(tb - ta, event_tol) + _SEARCH_SPARE
             while tb - ta > event_tol:
+                width = tb - ta
                 tm = 0.5 * (ta + tb)
+                crossing = _largest_unmasked(g_tb, masked_at_ta)
+                fa = wa * g_ta[crossing]
+                fb = wb * g_tb[crossing]
+                if searches + _bisections(width, event_tol) < budget and math.isfinite(fa) and math.isfinite(fb):
+                    tm = tb - fb * width / (fb - fa)
+                tm = min(max(tm, ta + 0.5 * event_tol), tb - 0.5 * event_tol)
                 dense(t, h, x, k1, k2, f0, f1, n_dyn, tm, xs)
                 model(tm, xs, d, q, p, data, scratch, sig, aux)
                 evals += 1
+                searches += 1
                 guard_values(sig, g_index, g_sign, g_thr, g_nterm, g_now)
-                pos = False
-                for e in range(n_guard):
-                    if not masked_at_ta[e] and g_now[e] > 0.0:
-                        pos = True
-                        break
-                if pos:
+                fm = g_now[crossing]
+                if g_now[_largest_unmasked(g_now, masked_at_ta)] > 0.0:
+                    if kept == -1:
+                        m = 1.0 - fm / fb
+                        wa *= m if m > 0.0 else 0.5
+                    for e in range(n_guard):
+                        g_tb[e] = g_now[e]
                     tb = tm
+                    wb = 1.0
+                    kept = -1
                 else:
+                    if kept == 1:
+                        m = 1.0 - fm / fa if fa < 0.0 else 0.5
+                        wb *= m if m > 0.0 else 0.5
+                    for e in range(n_guard):
+                        g_ta[e] = g_now[e]
                     ta = tm
+                    wa = 1.0
+                    kept = 1
             dense(t, h, x, k1, k2, f0, f1, n_dyn, tb, xs)
             model(tb, xs, d, q, p, data, scratch, sig, aux)
             evals += 1
