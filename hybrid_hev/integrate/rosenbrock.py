@@ -172,8 +172,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     aux = np.zeros(_N_AUX)
     g_now = np.empty(n_guard)
     g_new = np.empty(n_guard)
-    g_ta = np.empty(n_guard)  # the guards at the start and the end of the interval searched
-    g_tb = np.empty(n_guard)
+    g_ta = np.empty(n_guard)  # the guards at the start and the end of the interval searched (buffers
+    g_tb = np.empty(n_guard)  # swapped with g_now, not copied)
     masked = np.zeros(n_guard, dtype=np.bool_)
     masked_at_ta = np.zeros(n_guard, dtype=np.bool_)
     dx_last = np.empty(n_dyn)  # the accepted step that made the Jacobian due: its change of the
@@ -299,8 +299,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         ta = t
         tb = -1.0
         for j in range(1, n_sub + 1):
-            for e in range(n_guard):
-                g_ta[e] = g_now[e]
+            g_ta, g_now = g_now, g_ta  # the guards at ta stay for a search; g_now takes those at tj
             if j < n_sub:
                 tj = t + (t_new - t) * j / n_sub
                 dense(t, h, x, k1, k2, f0, f1, n_dyn, tj, xs)
@@ -326,8 +325,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         if tb >= 0.0:
             # --- the earliest time any unmasked guard is positive, within [ta, tb]: regula falsi on
             # the unmasked guard largest at tb (fa <= 0 < fb), its ends weighted by Anderson-Bjorck
-            for e in range(n_guard):
-                g_tb[e] = g_now[e]
+            g_tb, g_now = g_now, g_tb
             wa = 1.0
             wb = 1.0
             kept = 0  # the end the last step kept: -1 ta, +1 tb
@@ -352,8 +350,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                     if kept == -1:
                         m = 1.0 - fm / fb
                         wa *= m if m > 0.0 else 0.5
-                    for e in range(n_guard):
-                        g_tb[e] = g_now[e]
+                    g_tb, g_now = g_now, g_tb
                     tb = tm
                     wb = 1.0
                     kept = -1
@@ -361,8 +358,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                     if kept == 1:
                         m = 1.0 - fm / fa if fa < 0.0 else 0.5
                         wb *= m if m > 0.0 else 0.5
-                    for e in range(n_guard):
-                        g_ta[e] = g_now[e]
+                    g_ta, g_now = g_now, g_ta
                     ta = tm
                     wa = 1.0
                     kept = 1
