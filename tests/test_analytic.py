@@ -360,6 +360,22 @@ def test_the_search_follows_the_guard_that_crosses_not_the_largest_before_it():
     assert 0 < evals <= 6
 
 
+@nb.njit
+def two_crossings_model(t, x, d, q, p, data, dxdt, sig, aux):
+    """x' = 1; signal 0 crosses zero steeply at x = 0.5124, signal 1 gently at x = 0.5123."""
+    dxdt[0] = 1.0
+    sig[0] = 10.0 * (x[0] - 0.5124)
+    sig[1] = 0.1 * (x[0] - 0.5123)
+
+
+def test_the_search_finds_the_earlier_of_two_crossings_in_one_interval():
+    """At the interval's end the later, steeper crossing is the larger guard; the search starts on it,
+    meets the earlier crossing's guard positive and goes on with that one."""
+    t, evals = search_evaluations(two_crossings_model, [0.0], np.zeros(1), [(0, 1.0, 0.0), (1, 1.0, 0.0)], 1.0, 1)
+    assert abs(t - 0.5123) < 1e-11
+    assert 0 < evals <= 8
+
+
 def test_state_guard_crossing_at_analytic_time_with_tight_tolerance():
     """With rtol 1e-13 the integrated crossing is within 1e-9 s of (pi/2 - acos(0.999)) / omega."""
     status, t, *_ = run_oscillator(0.0, [STATE_GUARD], guard_dt=1e-3, rtol=1e-13, atol=1e-15)

@@ -346,8 +346,11 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                 searches += 1
                 guard_values(sig, g_index, g_sign, g_thr, g_nterm, g_now)
                 fm = g_now[crossing]
-                if g_now[_largest_unmasked(g_now, masked_at_ta)] > 0.0:
-                    if kept == -1:
+                largest = _largest_unmasked(g_now, masked_at_ta)
+                if g_now[largest] > 0.0:
+                    if largest != crossing:  # another guard is positive first: search on it afresh
+                        wa = 1.0
+                    elif kept == -1:
                         m = 1.0 - fm / fb
                         wa *= m if m > 0.0 else 0.5
                     g_tb, g_now = g_now, g_tb
