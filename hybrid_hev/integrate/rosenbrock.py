@@ -365,19 +365,14 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                     ta = tm
                     wa = 1.0
                     kept = 1
+            # g_tb holds the guards at tb, where one unmasked guard at least is positive: the first
+            fired = 0
+            while masked_at_ta[fired] or not g_tb[fired] > 0.0:
+                fired += 1
             dense(t, h, x, k1, k2, f0, f1, n_dyn, tb, xs)
-            model(tb, xs, d, q, p, data, scratch, sig, aux)
-            evals += 1
-            guard_values(sig, g_index, g_sign, g_thr, g_nterm, g_now)
-            fired = -1
-            for e in range(n_guard):
-                if not masked_at_ta[e] and g_now[e] > 0.0:
-                    fired = e
-                    break
-            if fired >= 0:
-                out_n, out_next = _write_samples(t, h, x, k1, k2, f0, f1, n_dyn, tb, out_dt, out_next, out_t, out_x,
-                                                 out_n, y)
-                return STATUS_EVENT, tb, xs.copy(), fired, h, out_n, out_next, steps, rejected, evals, jacs
+            out_n, out_next = _write_samples(t, h, x, k1, k2, f0, f1, n_dyn, tb, out_dt, out_next, out_t, out_x,
+                                             out_n, y)
+            return STATUS_EVENT, tb, xs.copy(), fired, h, out_n, out_next, steps, rejected, evals, jacs
         # --- accept: output samples, then move on
         out_n, out_next = _write_samples(t, h, x, k1, k2, f0, f1, n_dyn, t_new, out_dt, out_next, out_t, out_x,
                                          out_n, y)
