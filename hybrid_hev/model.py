@@ -2,7 +2,8 @@
 
 ``evaluate`` is the hot path: for the discrete state ``d`` (mode, clutch substate, gear, ...) it
 computes the state derivative, the guard signals and the auxiliary trace outputs. It touches no Python
-object: parameters arrive as a flat namedtuple, the drive cycle as a (3, n) array.
+object: parameters arrive as a numpy record (:mod:`hybrid_hev.parameter_record`), the drive cycle as a
+(3, n) array.
 
 Rigid bodies: engine (E), gearbox input shaft with clutch disc and, when synchronized, the EM rotor (I),
 gearbox output shaft with propeller-shaft inertia (O), final drive (F), wheels with the car's mass (W).
@@ -47,8 +48,10 @@ FLARE_RAMP_NM = 20.0      # excess request over which the flare builds up (keeps
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
-def evaluate(t, x, d, q, p, cycle, dxdt, sig, aux):
-    """Fill dxdt (state derivative), sig (guard signals) and aux (trace outputs) at time t [s]."""
+def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
+    """Fill dxdt (state derivative), sig (guard signals) and aux (trace outputs) at time t [s];
+    ``params`` is :func:`hybrid_hev.parameter_record.parameter_record` of the model's parameters."""
+    p = params[0]
     mode = d[D_MODE]
     clutch = d[D_CLUTCH]
     gear = d[D_GEAR]

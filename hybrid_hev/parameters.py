@@ -432,8 +432,9 @@ _FULL_LOAD_POINTS = 64  # speeds of the derived full-load curve, from standstill
 
 
 def _floats(values) -> tuple[float, ...]:
-    """A short table as a tuple of floats: the compiled flow reads it without the atomic reference
-    counting that each array in the parameter tuple costs at every call."""
+    """A short table as a tuple of floats (the parameter record holds it as a sub-array; compiled
+    functions called with a part of the tuple read it without counting references, as they would an
+    array's)."""
     return tuple(float(v) for v in values)
 
 
@@ -484,5 +485,6 @@ ModelParameters = namedtuple("ModelParameters", sorted(_model_values(load_vehicl
 
 
 def model_parameters(params: VehicleParameters, strategy: str):
-    """The flat namedtuple the compiled model reads: SI units (rad/s), clutch chosen by strategy."""
+    """The flat namedtuple of the model's parameters: SI units (rad/s), clutch chosen by strategy.
+    Compiled code reads it as :func:`hybrid_hev.parameter_record.parameter_record`."""
     return ModelParameters(**_model_values(params, strategy))

@@ -27,6 +27,7 @@ from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON,
                      X_LAMBDA_SENSOR, X_P_IM, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W,
                      X_Z_DRIVER, X_Z_ENGINE, X_Z_LAMBDA)
 from .model import evaluate
+from .parameter_record import parameter_record
 from .parameters import VehicleParameters, model_parameters
 from .resets import crank
 from .supervisor import build_automaton
@@ -126,6 +127,7 @@ class Simulation:
         # the catalyst converts from its light-off time after a cold start, from the first instant after a hot one
         light_off = cycle.time_s[0] + vehicle.catalyst.light_off_time_s if cycle.cold_start else -math.inf
         self.p = model_parameters(vehicle, strategy)._replace(catalyst_light_off_time_s=float(light_off))
+        self.p_record = parameter_record(self.p)  # what compiled code reads (by reference)
         self.cycle_data = np.ascontiguousarray(np.vstack([cycle.time_s, cycle.speed_mps, cycle.grade_rad]))
         preview = vehicle.driver.preview_time_s
         self.breaks = np.unique(np.concatenate([cycle.time_s, cycle.time_s - preview]))
@@ -178,7 +180,7 @@ class Simulation:
     def evaluate(self, d: np.ndarray | None = None):
         """(dxdt, signals, aux) of the compiled model at the current state (or with discrete state d)."""
         d = self.d if d is None else np.ascontiguousarray(d, dtype=np.int64)  # the compiled call's type
-        self._evaluate(self.t, self.x, d, self.q, self.p, self.cycle_data, self._dxdt, self._sig, self._aux)
+        self._evaluate(self.t, self.x, d, self.q, self.p_record, self.cycle_data, self._dxdt, self._sig, self._aux)
         return self._dxdt, self._sig, self._aux
 
     def outputs(self, d: np.ndarray | None = None) -> np.ndarray:
@@ -318,7 +320,7 @@ class Simulation:
         wall = _time.perf_counter()
         if o.backend == "fast":
             status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = self._integrate(
-                self.t, self.x, self.t_end, self.d, self.q, self.p, self.cycle_data, self.breaks,
+                self.t, self.x, self.t_end, self.d, self.q, self.p_record, self.cycle_data, self.breaks,
                 g_index, g_sign, g_thr, g_nterm, o.rtol, self._atol, N_DYNAMIC, self._h, o.max_step_s,
                 o.guard_resolution_s, o.event_tolerance_s, o.jacobian_reuse_steps, o.output_step_s,
                 self._out_next, buf_t, buf_x, 0)

@@ -8,6 +8,7 @@ import numpy as np
 from .layout import (AUX_NAMES, CLUTCH_NAMES, D_CLUTCH, D_GEAR, D_MODE, N_AUX, N_STATE, STATE_NAMES, X_W_F,
                      X_W_T, X_W_W, X_SOC)
 from .model import evaluate
+from .parameter_record import parameter_record
 
 __all__ = ["Trace", "TraceRows"]
 
@@ -90,7 +91,7 @@ class Trace:
         if np.any(np.diff(t) < 0.0):  # the simulator records in time order; others may not
             order = np.argsort(t, kind="stable")
             t, x, d, q = t[order], x[order], d[order], q[order]
-        aux = _auxiliary(t, x, d, q, p, cycle_data)
+        aux = _auxiliary(t, x, d, q, parameter_record(p), cycle_data)
         cols: dict[str, np.ndarray] = {"t_s": t}
         for i, name in enumerate(STATE_NAMES):
             cols[name] = x[:, i]

@@ -17,6 +17,7 @@ import scipy.optimize
 from hybrid_hev import layout as L
 from hybrid_hev.integrate import rosenbrock
 from hybrid_hev.model import evaluate
+from hybrid_hev.parameter_record import parameter_record
 from hybrid_hev.parameters import load_vehicle, model_parameters
 from hybrid_hev.physics.clutch import dissipated_power, slipping_torque
 from hybrid_hev.physics.driveline import coupled_speed
@@ -148,7 +149,7 @@ def rolling_state(p, gear, v, phi_p=0.0, phi_d=0.0):
 
 def flow(p, d, x):
     dxdt, sig, aux = np.zeros(L.N_STATE), np.zeros(16), np.zeros(16)
-    evaluate(0.0, x, d, np.zeros(L.N_MEMORY), p, ZERO_CYCLE, dxdt, sig, aux)
+    evaluate(0.0, x, d, np.zeros(L.N_MEMORY), parameter_record(p), ZERO_CYCLE, dxdt, sig, aux)
     return dxdt, aux
 
 
@@ -191,7 +192,7 @@ def test_free_torsional_oscillation_matches_driveline_eigenvalue():
     assert sigma > 0.0
 
     status, t, x, _, out_t, out_x, _ = integrate(
-        evaluate, x0, 4.0, p, n_dyn=L.N_DYNAMIC, rtol=1e-9, atol=1e-9 * _ATOL_SCALE, d=d, q=np.zeros(L.N_MEMORY),
+        evaluate, x0, 4.0, parameter_record(p), n_dyn=L.N_DYNAMIC, rtol=1e-9, atol=1e-9 * _ATOL_SCALE, d=d, q=np.zeros(L.N_MEMORY),
         data=ZERO_CYCLE, h_init=1e-4, h_max=0.05, out_dt=1e-3)
     assert status == rosenbrock.STATUS_STOP and t == 4.0
     assert_no_actuator_or_brake_force(flow(p, d, x)[1])
@@ -256,7 +257,7 @@ def test_coast_down_in_neutral_follows_closed_form():
     assert_no_actuator_or_brake_force(flow(p, d, x0)[1])
 
     status, t, x, _, out_t, out_x, _ = integrate(
-        evaluate, x0, duration, p, n_dyn=L.N_DYNAMIC, rtol=1e-8, atol=1e-8 * _ATOL_SCALE, d=d,
+        evaluate, x0, duration, parameter_record(p), n_dyn=L.N_DYNAMIC, rtol=1e-8, atol=1e-8 * _ATOL_SCALE, d=d,
         q=np.zeros(L.N_MEMORY), data=ZERO_CYCLE, h_init=1e-4, h_max=0.05, out_dt=0.1)
     assert status == rosenbrock.STATUS_STOP and t == duration and out_t[-1] > duration - 0.11
     v = out_x[:, L.X_W_W] * r

@@ -3,7 +3,7 @@
 :func:`rosenbrock.advance` is generic: it takes the flow as an argument, as ``solve_ivp`` takes ``fun``.
 numba cannot cache a function whose arguments include a compiled function, so this module calls it
 with :func:`hybrid_hev.model.evaluate` as a global reference: the entry point takes only arrays,
-numbers and the parameter tuple, and numba caches it (with the integrator and the flow compiled into
+numbers and the parameter record, and numba caches it (with the integrator and the flow compiled into
 it). :mod:`hybrid_hev.compile_cache` keeps that cache from going stale.
 """
 

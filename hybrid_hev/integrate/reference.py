@@ -41,7 +41,7 @@ def _past_root(event, dense, t_root, t_max):
 def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
     """Advance ``sim`` from its current (t, x) like :func:`event_rk.advance`; same return tuple."""
     o = sim.options
-    d, q, p, data = sim.d, sim.q, sim.p, sim.cycle_data
+    d, q, p, data = sim.d, sim.q, sim.p_record, sim.cycle_data
     dxdt = np.zeros(N_STATE)
     sig = np.zeros(16)
     aux = np.zeros(16)
