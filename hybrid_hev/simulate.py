@@ -20,7 +20,6 @@ from .automaton import Edge
 from .drive_cycle import DriveCycle
 from .events import Event, EventLog
 from .integrate import powertrain, rosenbrock
-from .integrate.direct_call import DirectCall
 from .integrate.reference import advance_reference
 from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, MODE_STANDSTILL,
                      N_DISCRETE, N_DYNAMIC, N_MEMORY, N_STATE, SIGNAL_NAMES, X_FILM, X_I_EM, X_LAMBDA_DELAY,
@@ -166,10 +165,6 @@ class Simulation:
         self._buf_t = np.empty(_BUFFER_ROWS)
         self._buf_x = np.empty((_BUFFER_ROWS, N_STATE))
         self._atol = options.atol * _ATOL_SCALE
-        # compiled code called from this run's loop, without type dispatch after the first call
-        self._evaluate = DirectCall(evaluate)
-        self._integrate = DirectCall(powertrain.advance)
-        self._guard_values = DirectCall(rosenbrock.guard_values)
         # by discrete state: its enabled edges and their guards' structure (both depend on it alone)
         self._guard_plans: dict[bytes, tuple] = {}
         # the enabled edges of the settled location and their guards' arrays, for the next stretch
@@ -180,7 +175,7 @@ class Simulation:
     def evaluate(self, d: np.ndarray | None = None):
         """(dxdt, signals, aux) of the compiled model at the current state (or with discrete state d)."""
         d = self.d if d is None else np.ascontiguousarray(d, dtype=np.int64)  # the compiled call's type
-        self._evaluate(self.t, self.x, d, self.q, self.p_record, self.cycle_data, self._dxdt, self._sig, self._aux)
+        evaluate(self.t, self.x, d, self.q, self.p_record, self.cycle_data, self._dxdt, self._sig, self._aux)
         return self._dxdt, self._sig, self._aux
 
     def outputs(self, d: np.ndarray | None = None) -> np.ndarray:
@@ -243,7 +238,7 @@ class Simulation:
             candidates, guards = self._location_guards()
             _, sig, _ = self.evaluate()
             values = np.empty(len(candidates))
-            self._guard_values(sig, *guards, values)  # an edge without conditions is +inf: it fires
+            rosenbrock.guard_values(sig, *guards, values)  # an edge without conditions is +inf: it fires
             positive = np.flatnonzero(values > 0.0)
             if not positive.size:
                 self._candidates, self._guards = candidates, guards
@@ -319,7 +314,7 @@ class Simulation:
         buf_t, buf_x = self._buf_t, self._buf_x
         wall = _time.perf_counter()
         if o.backend == "fast":
-            status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = self._integrate(
+            status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = powertrain.advance(
                 self.t, self.x, self.t_end, self.d, self.q, self.p_record, self.cycle_data, self.breaks,
                 g_index, g_sign, g_thr, g_nterm, o.rtol, self._atol, N_DYNAMIC, self._h, o.max_step_s,
                 o.guard_resolution_s, o.event_tolerance_s, o.jacobian_reuse_steps, o.output_step_s,

@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 
 from ..layout import (N_DYNAMIC, N_STATE, X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_FUEL, X_HC_ENGINE_OUT,
                       X_HC_TAILPIPE, X_NOX_ENGINE_OUT, X_NOX_TAILPIPE)
-from .direct_call import DirectCall
+from ..model import evaluate
 from .rosenbrock import STATUS_BUFFER, STATUS_EVENT, STATUS_STOP, guard_values
 
 
@@ -47,18 +47,17 @@ def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
     aux = np.zeros(16)
     g = np.zeros(g_nterm.shape[0])
     evals = 0
-    flow, guards = sim._evaluate, DirectCall(guard_values)  # the run's own call of the flow
 
     def rhs(t, x):
         nonlocal evals
         evals += 1
-        flow(t, x, d, q, p, data, dxdt, sig, aux)
+        evaluate(t, x, d, q, p, data, dxdt, sig, aux)
         return dxdt.copy()
 
     def make_event(k):
         def event(t, x):
-            flow(t, x, d, q, p, data, dxdt, sig, aux)
-            guards(sig, g_index, g_sign, g_thr, g_nterm, g)
+            evaluate(t, x, d, q, p, data, dxdt, sig, aux)
+            guard_values(sig, g_index, g_sign, g_thr, g_nterm, g)
             return g[k]
         event.terminal = True
         event.direction = 1.0
