@@ -1,9 +1,18 @@
 """LU factorization with partial pivoting for the small Newton matrices, compiled.
 
 The matrices are sparse (most entries of the powertrain's Jacobian are exact zeros, and so are most
-entries of its factors), so the factorization skips zero multipliers and zero entries of the pivot
-row, and records the nonzero pattern of the factors for the solves. Every sum runs over the same
-terms in the same order as the dense algorithm, less terms that are exact zeros.
+entries of its factors), so the factorization works only on the entries that can be nonzero (those of
+the matrix and their fill-in) and records that pattern for the solves. Every sum runs over the same
+terms in the same order as the dense algorithm, less terms that are zero.
+
+The integrator factors W = I - h d J for one Jacobian J at many step sizes h. W's nonzeros do not
+depend on h, so neither do the factors' for the same row swaps. :func:`lu_refactor` factors W along
+the pattern :func:`lu_factor` recorded, with the same row swaps, and with none of the tests of the
+pattern: it keeps each recorded pivot while it is at least a tenth of the largest entry its column
+offers (threshold partial pivoting, as sparse LU codes use to keep their patterns), and stops where
+one falls below, for a fresh factorization. Where the recorded pivots are the largest its factors are
+those :func:`lu_factor` gives, bit for bit. Partial pivoting at every step size would choose other
+rows in a third of the integrator's factorizations, each then a fresh one.
 
 U's diagonal is stored as its reciprocals: the back substitution is a chain of dependent operations,
 and a multiplication is a few cycles of it where a division is a dozen or more.
@@ -11,16 +20,27 @@ and a multiplication is a few cycles of it where a division is a dozen or more.
 
 import numba as nb
 
+# a refactorization keeps the recorded pivot of a column while it is at least this share of the
+# column's largest candidate (threshold partial pivoting: element growth at most 1 + 1/0.1 per step)
+_PIVOT_THRESHOLD = 0.1
+
 
 @nb.njit(cache=True, error_model="numpy")
 def lu_factor(a, pattern):
     """Factor the square matrix ``a`` in place (L unit lower, U upper with the reciprocals of its
-    diagonal on the diagonal). ``pattern`` (integers, shape
-    (2, n, n + 1)) receives the nonzeros of L (``pattern[0]``) and of U above its diagonal
-    (``pattern[1]``): row i holds their count, then their columns in increasing order. L's row k has
-    at most k nonzeros, so the last place of ``pattern[0, k]`` holds the row swapped with row k at
-    step k. Returns False if the matrix is singular."""
+    diagonal on the diagonal) and record the factors' pattern in ``pattern`` (integers, shape
+    (4, n, n + 1)). The pattern holds the entries that can be nonzero for the nonzeros of ``a`` and
+    its row swaps (an entry that cancels to zero stays in it): ``pattern[0]`` L's below the diagonal,
+    ``pattern[1]`` U's above it, each row i its count, then the columns in increasing order; L's row
+    k has at most k of them, so ``pattern[0, k, n]`` holds the row swapped with row k at step k.
+    ``pattern[2, k]`` holds the count, then the rows below the diagonal that can hold a nonzero in
+    column k at step k, after its swap, in increasing order. ``pattern[3]`` is the structure itself
+    (1 where an entry can be nonzero). Returns False if the matrix is singular."""
     n = a.shape[0]
+    structure = pattern[3]
+    for i in range(n):
+        for j in range(n):
+            structure[i, j] = 1 if a[i, j] != 0.0 else 0
     for k in range(n):
         p = k
         big = abs(a[k, k])
@@ -36,28 +56,73 @@ def lu_factor(a, pattern):
                 tmp = a[k, j]
                 a[k, j] = a[p, j]
                 a[p, j] = tmp
+                tmp_structure = structure[k, j]
+                structure[k, j] = structure[p, j]
+                structure[p, j] = tmp_structure
         m = 0  # row k is final now: U's row k
         for j in range(k + 1, n):
-            if a[k, j] != 0.0:
+            if structure[k, j]:
                 m += 1
                 pattern[1, k, m] = j
         pattern[1, k, 0] = m
         inv = 1.0 / a[k, k]
         a[k, k] = inv
+        r = 0
         for i in range(k + 1, n):
-            a[i, k] *= inv
-            f = a[i, k]
-            if f != 0.0:
+            if structure[i, k]:
+                r += 1
+                pattern[2, k, r] = i
+                a[i, k] *= inv
+                f = a[i, k]
                 for c in range(1, m + 1):
                     j = pattern[1, k, c]
                     a[i, j] -= f * a[k, j]
+                    structure[i, j] = 1
+        pattern[2, k, 0] = r
     for i in range(n):  # L's rows, after the last row swap
         m = 0
         for j in range(i):
-            if a[i, j] != 0.0:
+            if structure[i, j]:
                 m += 1
                 pattern[0, i, m] = j
         pattern[0, i, 0] = m
+    return True
+
+
+@nb.njit(cache=True, error_model="numpy")
+def lu_refactor(a, pattern):
+    """Factor ``a`` in place along the ``pattern`` :func:`lu_factor` recorded for a matrix with the
+    same nonzeros, with its row swaps, and keep that pattern. Returns False, with ``a`` partly
+    factored, if a recorded pivot is less than ``_PIVOT_THRESHOLD`` of the largest entry of its
+    column below the diagonal, or the matrix is singular."""
+    n = a.shape[0]
+    for k in range(n):
+        p = pattern[0, k, n]
+        # the largest entry of column k on and below the diagonal, among the rows that can hold a
+        # nonzero there before the swap: the recorded ones (after it, row p holds the old row k)
+        # and the pivot row
+        big = abs(a[k, k])
+        for c in range(pattern[2, k, 0] + 1):
+            i = pattern[2, k, c] if c > 0 else p
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+        if big == 0.0 or abs(a[p, k]) < _PIVOT_THRESHOLD * big:
+            return False
+        if p != k:
+            for j in range(n):
+                tmp = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = tmp
+        m = pattern[1, k, 0]
+        inv = 1.0 / a[k, k]
+        a[k, k] = inv
+        for r in range(1, pattern[2, k, 0] + 1):
+            i = pattern[2, k, r]
+            a[i, k] *= inv
+            f = a[i, k]
+            for c in range(1, m + 1):
+                j = pattern[1, k, c]
+                a[i, j] -= f * a[k, j]
     return True
 
 

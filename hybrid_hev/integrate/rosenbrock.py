@@ -36,7 +36,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .linalg import lu_factor, lu_solve
+from .linalg import lu_factor, lu_refactor, lu_solve
 
 STATUS_STOP = 0       # reached t_stop
 STATUS_EVENT = 1      # a guard fired
@@ -107,6 +107,16 @@ def jacobian_still_fits(jac, dfdt, dx, df, h, x, atol, rtol, n_dyn):
     return miss <= _JAC_FIT * _JAC_FIT * change
 
 
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _newton_matrix(jac, h, w):
+    """W = I - h d J."""
+    n = jac.shape[0]
+    for i in range(n):
+        for j in range(n):
+            w[i, j] = -h * _D * jac[i, j]
+        w[i, i] += 1.0
+
+
 @nb.njit(cache=True, error_model="numpy")
 def dense(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t, out):
     """Continuous extension of the step [t0, t0 + h] at t (second order).
@@ -167,7 +177,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     jac = np.empty((n_dyn, n_dyn))
     dfdt = np.empty(n)
     w = np.empty((n_dyn, n_dyn))
-    pattern = np.empty((2, n_dyn, n_dyn + 1), dtype=np.int64)
+    pattern = np.empty((4, n_dyn, n_dyn + 1), dtype=np.int64)
+    pattern_fits = False  # the pattern was recorded for the present Jacobian
     sig = np.zeros(_N_SIG)
     aux = np.zeros(_N_AUX)
     g_now = np.empty(n_guard)
@@ -235,15 +246,18 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             jac_age = 0
             jac_wanted = False
             h_lu = -1.0
+            pattern_fits = False
         if h != h_lu:
-            for i in range(n_dyn):
-                for j in range(n_dyn):
-                    w[i, j] = -h * _D * jac[i, j]
-                w[i, i] += 1.0
-            if not lu_factor(w, pattern):
-                h *= 0.5
-                h_lu = -1.0
-                continue
+            _newton_matrix(jac, h, w)
+            if not (pattern_fits and lu_refactor(w, pattern)):
+                if pattern_fits:  # a pivot moved: factor afresh
+                    _newton_matrix(jac, h, w)
+                if not lu_factor(w, pattern):
+                    h *= 0.5
+                    h_lu = -1.0
+                    pattern_fits = False
+                    continue
+                pattern_fits = True
             h_lu = h
         # --- stage 1
         for i in range(n):
