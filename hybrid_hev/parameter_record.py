@@ -2,8 +2,9 @@
 
 numba passes a named tuple by value: every call of a compiled function from another copies each of
 its numbers, and a call from Python converts each. The powertrain's parameters are about 450 numbers,
-and the flow is called about 400,000 times in a run of FTP-75: the copies took a sixth of each
-evaluation of the flow, the conversions about 7 µs of each call from Python. An array is passed as
+and the flow is called about 400,000 times in a run of FTP-75: with the tuple an evaluation of the
+flow took 252 ns over FTP-75 hybrid's states, with the record 168 ns, and each call from Python spent
+about 7 µs converting the tuple. An array is passed as
 its few descriptor words, whatever its element holds, and the flow reads from the record only the
 numbers it uses. The record travels in an array of one element because numba converts an array from
 Python in well under a microsecond, a bare record (``numpy.void``) in about 20 µs: it builds the

@@ -38,9 +38,9 @@ def lu_factor(a, pattern):
     (1 where an entry can be nonzero). Returns False if the matrix is singular."""
     n = a.shape[0]
     structure = pattern[3]
-    for i in range(n):
+    for i in range(n):  # the diagonal counts as nonzero: a pivot that is zero at one step size is not at others
         for j in range(n):
-            structure[i, j] = 1 if a[i, j] != 0.0 else 0
+            structure[i, j] = 1 if a[i, j] != 0.0 or i == j else 0
     for k in range(n):
         p = k
         big = abs(a[k, k])

@@ -8,8 +8,10 @@ a finite-difference Jacobian of the first ``n_dyn`` (dynamic) states, kept while
 refreshed when a step is rejected twice in a row (a single rejection is most often a kink of the
 flow inside the step, which a new J does not mend), at every call, and every ``jac_every`` steps
 unless it still predicts the change of the flow over the last step (:func:`jacobian_still_fits`).
-The formula is a W-method: its order does not depend on J being exact. Remaining states are
-quadratures (integrals of power): they take the same stages explicitly and stay outside error control.
+W is factored afresh for each J and refactored along that factorization's pattern when only h
+changes (:func:`linalg.lu_refactor`). The formula is a W-method: its order does not depend on J
+being exact. Remaining states are quadratures (integrals of power): they take the same stages
+explicitly and stay outside error control.
 
 ``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)``. It is
 inlined into a compiled caller, so that a caller naming the flow as a global (``powertrain.advance``)
