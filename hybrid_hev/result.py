@@ -95,7 +95,7 @@ class Result:
     def from_simulation(cls, sim) -> "Result":
         p, x = sim.p, sim.x
         t, xs, ds, qs = sim.rows()
-        trace = Trace(t, xs, ds, qs, p, sim.cycle_data, {m.number: m.name for m in sim.automaton.modes.values()},
+        trace = Trace(t, xs, ds, qs, sim.p_record, sim.cycle_data, {m.number: m.name for m in sim.automaton.modes.values()},
                       sim.options.output_step_s)
         duration = sim.t_end - float(sim.cycle.time_s[0])
         distance_km = x[X_DISTANCE] / 1000.0

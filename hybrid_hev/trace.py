@@ -8,7 +8,6 @@ import numpy as np
 from .layout import (AUX_NAMES, CLUTCH_NAMES, D_CLUTCH, D_GEAR, D_MODE, N_AUX, N_STATE, STATE_NAMES, X_W_F,
                      X_W_T, X_W_W, X_SOC)
 from .model import evaluate
-from .parameter_record import parameter_record
 
 __all__ = ["Trace", "TraceRows"]
 
@@ -85,23 +84,25 @@ class Trace:
     """Sampled run: a row every output step plus the rows just before and after each event.
 
     ``trace["speed_kmh"]``, ``trace.columns``; ``trace.uniform`` masks the regular output-step rows.
+    ``params`` is the run's :func:`hybrid_hev.parameter_record.parameter_record`.
     """
 
-    def __init__(self, t, x, d, q, p, cycle_data, mode_names: dict[int, str], output_step_s: float):
+    def __init__(self, t, x, d, q, params, cycle_data, mode_names: dict[int, str], output_step_s: float):
         if np.any(np.diff(t) < 0.0):  # the simulator records in time order; others may not
             order = np.argsort(t, kind="stable")
             t, x, d, q = t[order], x[order], d[order], q[order]
-        aux = _auxiliary(t, x, d, q, parameter_record(p), cycle_data)
+        aux = _auxiliary(t, x, d, q, params, cycle_data)
+        p = params[0]
         cols: dict[str, np.ndarray] = {"t_s": t}
         for i, name in enumerate(STATE_NAMES):
             cols[name] = x[:, i]
         for i, name in enumerate(AUX_NAMES):
             cols[name] = aux[:, i]
-        cols["speed_kmh"] = x[:, X_W_W] * p.vehicle_wheel_radius_m * 3.6
+        cols["speed_kmh"] = x[:, X_W_W] * p["vehicle_wheel_radius_m"] * 3.6
         cols["ref_speed_kmh"] = cols["v_ref_mps"] * 3.6
         cols["speed_error_kmh"] = cols["speed_kmh"] - cols["ref_speed_kmh"]
         # speed differences across the flexible shafts, their twist rates (thesis Figures 3.5-3.8)
-        cols["prop_shaft_speed_diff_rad_s"] = x[:, X_W_T] - p.final_drive_ratio * x[:, X_W_F]
+        cols["prop_shaft_speed_diff_rad_s"] = x[:, X_W_T] - p["final_drive_ratio"] * x[:, X_W_F]
         cols["drive_shaft_speed_diff_rad_s"] = x[:, X_W_F] - x[:, X_W_W]
         cols["soc"] = x[:, X_SOC]
         cols["mode"] = d[:, D_MODE].astype(np.int64)
