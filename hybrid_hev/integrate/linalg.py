@@ -25,6 +25,14 @@ import numba as nb
 _PIVOT_THRESHOLD = 0.1
 
 
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _swap_rows(m, i, k):
+    for j in range(m.shape[1]):
+        tmp = m[i, j]
+        m[i, j] = m[k, j]
+        m[k, j] = tmp
+
+
 @nb.njit(cache=True, error_model="numpy")
 def lu_factor(a, pattern):
     """Factor the square matrix ``a`` in place (L unit lower, U upper with the reciprocals of its
@@ -52,13 +60,8 @@ def lu_factor(a, pattern):
         if big == 0.0:
             return False
         if p != k:
-            for j in range(n):
-                tmp = a[k, j]
-                a[k, j] = a[p, j]
-                a[p, j] = tmp
-                tmp_structure = structure[k, j]
-                structure[k, j] = structure[p, j]
-                structure[p, j] = tmp_structure
+            _swap_rows(a, k, p)
+            _swap_rows(structure, k, p)
         m = 0  # row k is final now: U's row k
         for j in range(k + 1, n):
             if structure[k, j]:
@@ -109,10 +112,7 @@ def lu_refactor(a, pattern):
         if big == 0.0 or abs(a[p, k]) < _PIVOT_THRESHOLD * big:
             return False
         if p != k:
-            for j in range(n):
-                tmp = a[k, j]
-                a[k, j] = a[p, j]
-                a[p, j] = tmp
+            _swap_rows(a, k, p)
         m = pattern[1, k, 0]
         inv = 1.0 / a[k, k]
         a[k, k] = inv
