@@ -334,7 +334,7 @@ class Simulation:
         self._out_next = out_next
         self._h = max(h, 1e-6)
         self.t = float(t)
-        self.x = np.array(x, dtype=np.float64)
+        self.x = np.ascontiguousarray(x, dtype=np.float64)  # both paths return a new array: no copy
         if status == rosenbrock.STATUS_STEP_FAIL:
             raise SimulationError(f"t = {self.t:.6f} s: step size collapsed in location "
                                   f"{self.automaton.location_of('powertrain', self.d)}")

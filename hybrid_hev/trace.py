@@ -27,16 +27,22 @@ class TraceRows:
 
     def append(self, t: float, x: np.ndarray, d: np.ndarray, q: np.ndarray) -> None:
         """One row."""
-        self.extend(np.array([t]), x[None, :], d, q)
+        if self._block is None or self._n == self._block_rows:
+            self._open_block()
+        bt, bx, bd, bq = self._block
+        n = self._n
+        bt[n] = t
+        bx[n] = x
+        bd[n] = d
+        bq[n] = q
+        self._n = n + 1
 
     def extend(self, t: np.ndarray, x: np.ndarray, d: np.ndarray, q: np.ndarray) -> None:
         """Rows at times ``t`` with states ``x`` (one row each) and one discrete state and memory."""
         done = 0
         while done < t.shape[0]:
             if self._block is None or self._n == self._block_rows:
-                self._close_block()
-                n, (nx, nd, nq) = self._block_rows, self._shapes
-                self._block = (np.empty(n), np.empty((n, nx)), np.empty((n, nd), dtype=np.int64), np.empty((n, nq)))
+                self._open_block()
             take = min(t.shape[0] - done, self._block_rows - self._n)
             bt, bx, bd, bq = self._block
             rows = slice(self._n, self._n + take)
@@ -46,6 +52,12 @@ class TraceRows:
             bq[rows] = q
             self._n += take
             done += take
+
+    def _open_block(self) -> None:
+        """Close the block being filled, if any, and start an empty one."""
+        self._close_block()
+        n, (nx, nd, nq) = self._block_rows, self._shapes
+        self._block = (np.empty(n), np.empty((n, nx)), np.empty((n, nd), dtype=np.int64), np.empty((n, nq)))
 
     def _close_block(self) -> None:
         if self._block is not None and self._n:
