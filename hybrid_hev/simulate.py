@@ -237,13 +237,11 @@ class Simulation:
         while True:
             candidates, guards = self._location_guards()
             _, sig, _ = self.evaluate()
-            values = np.empty(len(candidates))
-            rosenbrock.guard_values(sig, *guards, values)  # an edge without conditions is +inf: it fires
-            positive = np.flatnonzero(values > 0.0)
-            if not positive.size:
+            first = rosenbrock.first_positive_guard(sig, *guards)  # an edge without conditions is +inf: it fires
+            if first < 0:
                 self._candidates, self._guards = candidates, guards
                 return
-            index, edge = candidates[positive[0]]
+            index, edge = candidates[first]
             self._fire(index, edge)
             fired.append(edge.label)
             if len(fired) > self.options.max_instant_events:
@@ -338,7 +336,7 @@ class Simulation:
         if status == rosenbrock.STATUS_STEP_FAIL:
             raise SimulationError(f"t = {self.t:.6f} s: step size collapsed in location "
                                   f"{self.automaton.location_of('powertrain', self.d)}")
-        if not np.all(np.isfinite(self.x)):
+        if not np.isfinite(self.x).all():
             raise SimulationError(f"t = {self.t:.6f} s: the state became non-finite")
         if self.x[X_SOC] <= 0.0:
             raise SimulationError(f"t = {self.t:.3f} s: the battery is depleted (SOC reached 0); "

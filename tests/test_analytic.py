@@ -406,6 +406,22 @@ def test_simultaneous_guards_resolved_by_list_order():
     assert fired_a == 1 and fired_b == 1  # 'single' wins in the first list, 'double' in the second
 
 
+
+def test_the_first_positive_guard_is_the_first_listed_among_the_positive_ones():
+    """Guards as conjunctions: the first positive in list order, none if all are at or below zero;
+    a guard without terms is +inf and fires."""
+    sig = np.array([1.0, -2.0, -3.0])
+    index = np.array([[0, 1], [0, 0], [2, 0], [0, 0]])
+    sign = np.array([[1.0, -1.0], [1.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
+    thr = np.array([[0.5, -1.0], [0.0, 0.0], [0.0, 0.0], [2.0, 0.0]])
+    # guard 0: min(1 - 0.5, -(-2 + 1)) = 0.5; guard 1: 1.0; guard 2: -3.0; guard 3: 1 - 2 = -1
+    values = np.empty(4)
+    rosenbrock.guard_values(sig, index, sign, thr, np.array([2, 1, 1, 1]), values)
+    np.testing.assert_array_equal(values, [0.5, 1.0, -3.0, -1.0])
+    assert rosenbrock.first_positive_guard(sig, index, sign, thr, np.array([2, 1, 1, 1])) == 0
+    assert rosenbrock.first_positive_guard(sig, index[2:], sign[2:], thr[2:], np.array([1, 1])) == -1
+    assert rosenbrock.first_positive_guard(sig, index[2:], sign[2:], thr[2:], np.array([1, 0])) == 1
+
 # --- 5. breakpoints -----------------------------------------------------------------------------------
 
 @nb.njit

@@ -61,16 +61,31 @@ _N_SIG = 16
 _N_AUX = 16
 
 
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _guard_value(sig, g_index, g_sign, g_thr, g_nterm, e):
+    """Value of guard e: min over its terms of sign * (signal - threshold); +inf without terms."""
+    g = np.inf
+    for k in range(g_nterm[e]):
+        v = g_sign[e, k] * (sig[g_index[e, k]] - g_thr[e, k])
+        if v < g:
+            g = v
+    return g
+
+
 @nb.njit(cache=True, error_model="numpy")
 def guard_values(sig, g_index, g_sign, g_thr, g_nterm, out):
-    """Value of every guard: min over its terms of sign * (signal - threshold)."""
+    """Value of every guard."""
     for e in range(g_nterm.shape[0]):
-        g = np.inf
-        for k in range(g_nterm[e]):
-            v = g_sign[e, k] * (sig[g_index[e, k]] - g_thr[e, k])
-            if v < g:
-                g = v
-        out[e] = g
+        out[e] = _guard_value(sig, g_index, g_sign, g_thr, g_nterm, e)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def first_positive_guard(sig, g_index, g_sign, g_thr, g_nterm):
+    """The first guard, in the order given (by priority), whose value is positive; -1 if none is."""
+    for e in range(g_nterm.shape[0]):
+        if _guard_value(sig, g_index, g_sign, g_thr, g_nterm, e) > 0.0:
+            return e
+    return -1
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
