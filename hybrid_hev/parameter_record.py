@@ -9,7 +9,8 @@ its few descriptor words, whatever its element holds, and the flow reads from th
 numbers it uses. The record travels in an array of one element because numba converts an array from
 Python in well under a microsecond, a bare record (``numpy.void``) in about 20 µs: it builds the
 record's buffer format, some 450 fields long, at each call. Python code (guards' thresholds, resets,
-reports) keeps reading the named tuple.
+reports) keeps reading the named tuple; the trace, which hands the record to the compiled flow, reads
+its two constants from it too.
 
 The record holds the same numbers as the tuple, field by field (nested tuples as nested records,
 tuples of numbers as sub-arrays), so the compiled code reads it with the same expressions and computes

@@ -39,9 +39,9 @@ def _past_root(event, dense, t_root, t_max):
 
 
 def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
-    """Advance ``sim`` from its current (t, x) like :func:`event_rk.advance`; same return tuple."""
+    """Advance ``sim`` from its current (t, x) like :func:`rosenbrock.advance`; same return tuple."""
     o = sim.options
-    d, q, p, data = sim.d, sim.q, sim.p_record, sim.cycle_data
+    d, q, params, data = sim.d, sim.q, sim.p_record, sim.cycle_data
     dxdt = np.zeros(N_STATE)
     sig = np.zeros(16)
     aux = np.zeros(16)
@@ -51,12 +51,12 @@ def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
     def rhs(t, x):
         nonlocal evals
         evals += 1
-        evaluate(t, x, d, q, p, data, dxdt, sig, aux)
+        evaluate(t, x, d, q, params, data, dxdt, sig, aux)
         return dxdt.copy()
 
     def make_event(k):
         def event(t, x):
-            evaluate(t, x, d, q, p, data, dxdt, sig, aux)
+            evaluate(t, x, d, q, params, data, dxdt, sig, aux)
             guard_values(sig, g_index, g_sign, g_thr, g_nterm, g)
             return g[k]
         event.terminal = True

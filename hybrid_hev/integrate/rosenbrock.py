@@ -267,7 +267,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         if h != h_lu:
             _newton_matrix(jac, h, w)
             if not (pattern_fits and lu_refactor(w, pattern)):
-                if pattern_fits:  # a pivot moved: factor afresh
+                if pattern_fits:  # a recorded pivot fell below the threshold (or W is singular): afresh
                     _newton_matrix(jac, h, w)
                 if not lu_factor(w, pattern):
                     h *= 0.5
