@@ -10,8 +10,9 @@ flow inside the step, which a new J does not mend), at every call, and every ``j
 unless it still predicts the change of the flow over the last step (:func:`jacobian_still_fits`).
 W is factored afresh for each J and refactored along that factorization's pattern when only h
 changes (:func:`linalg.lu_refactor`). The formula is a W-method: its order does not depend on J
-being exact. Remaining states are quadratures (integrals of power): they take the same stages
-explicitly and stay outside error control.
+being exact. Remaining states are quadratures (integrals of power, which the flow does not read):
+each step advances them by the midpoint rule, with the flow at its second stage, outside error
+control.
 
 ``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)``. It is
 inlined into a compiled caller, so that a caller naming the flow as a global (``powertrain.advance``)
@@ -138,9 +139,9 @@ def _newton_matrix(jac, h, w):
 def dense(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t, out):
     """Continuous extension of the step [t0, t0 + h] at t (second order).
 
-    Dynamic states use the W-method's extension; quadratures (explicit stages) integrate the
-    derivative interpolated linearly through its values at the start and the midpoint, which
-    reproduces the step's midpoint rule at its end.
+    Dynamic states use the W-method's extension; quadratures integrate the derivative interpolated
+    linearly through its values at the start and the midpoint, which reproduces the step's midpoint
+    rule at its end.
     """
     s = (t - t0) / h
     a = s * (1.0 - s) / (1.0 - 2.0 * _D)
@@ -183,16 +184,15 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     f1 = np.empty(n)
     f2 = np.empty(n)
     ft = np.empty(n)
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    y = np.empty(n)
+    k1 = np.empty(n_dyn)
+    k2 = np.empty(n_dyn)
+    y = x0.copy()  # the stage's state: the flow reads its dynamic states only
     y1 = np.empty(n)
     xs = np.empty(n)
     scratch = np.empty(n)
     rhs = np.empty(n_dyn)
     jac = np.empty((n_dyn, n_dyn))
-    dfdt = np.empty(n)
+    dfdt = np.empty(n_dyn)
     w = np.empty((n_dyn, n_dyn))
     pattern = np.empty((4, n_dyn, n_dyn + 1), dtype=np.int64)
     pattern_fits = False  # the pattern was recorded for the present Jacobian
@@ -256,7 +256,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                     jac[i, j] = (scratch[i] - f0[i]) / delta
             dt_fd = 1.49e-8 * max(abs(t), 1.0)
             model(t + dt_fd, x, d, q, p, data, ft, sig, aux)
-            for i in range(n):
+            for i in range(n_dyn):
                 dfdt[i] = (ft[i] - f0[i]) / dt_fd
             evals += n_dyn + 1
             jacs += 1
@@ -276,33 +276,29 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                     continue
                 pattern_fits = True
             h_lu = h
-        # --- stage 1
-        for i in range(n):
-            k1[i] = f0[i] + h * _D * dfdt[i]
+        # --- stage 1 (the dynamic states; the quadratures take the midpoint rule after stage 2)
         for i in range(n_dyn):
-            rhs[i] = k1[i]
+            rhs[i] = f0[i] + h * _D * dfdt[i]
         lu_solve(w, pattern, rhs)
         for i in range(n_dyn):
             k1[i] = rhs[i]
         # --- stage 2
-        for i in range(n):
+        for i in range(n_dyn):
             y[i] = x[i] + 0.5 * h * k1[i]
         model(t + 0.5 * h, y, d, q, p, data, f1, sig, aux)
-        for i in range(n):
-            k2[i] = f1[i] - k1[i]
         for i in range(n_dyn):
-            rhs[i] = k2[i]
+            rhs[i] = f1[i] - k1[i]
         lu_solve(w, pattern, rhs)
-        for i in range(n):
-            k2[i] = (rhs[i] if i < n_dyn else k2[i]) + k1[i]
+        for i in range(n_dyn):
+            k2[i] = rhs[i] + k1[i]
             y1[i] = x[i] + h * k2[i]
+        for i in range(n_dyn, n):
+            y1[i] = x[i] + h * f1[i]
         # --- stage 3 (error estimate) at the new point: also the next step's first evaluation
         model(t_new, y1, d, q, p, data, f2, sig, aux)
         evals += 2
-        for i in range(n):
-            k3[i] = f2[i] - _E32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * _D * dfdt[i]
         for i in range(n_dyn):
-            rhs[i] = k3[i]
+            rhs[i] = f2[i] - _E32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * _D * dfdt[i]
         lu_solve(w, pattern, rhs)
         err = 0.0
         for i in range(n_dyn):
