@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from .physics.emissions import emission_model
-from .physics.engine import derived_full_load_curve, flow_function_constants
+from .physics.emissions import catalyst_efficiencies, emission_model
+from .physics.engine import closed_throttle_pressure, derived_full_load_curve, flow_function_constants
 
 __all__ = ["ModelParameters", "ParameterError", "VehicleParameters", "load_vehicle", "model_parameters",
            "parameter_paths", "check_parameter_path"]
@@ -467,6 +467,11 @@ def _model_values(params: VehicleParameters, strategy: str) -> dict[str, Any]:
     torque = np.zeros_like(speeds)
     derived_full_load_curve(speeds, flat["engine_model"], torque)
     flat["engine_full_load_torque_nm"] = torque
+    # derived, for the resets: the manifold pressure that cranking leaves at idle, and the catalyst's
+    # HC efficiency in the excess air of an engine run-down (the lean end of its table)
+    flat["engine_cranking_manifold_pressure_pa"] = closed_throttle_pressure(flat["engine_idle_speed_rad_s"],
+                                                                            flat["engine_model"])
+    flat["catalyst_run_down_hc_efficiency"] = catalyst_efficiencies(math.inf, flat["emission_model"])[2]
     return flat
 
 

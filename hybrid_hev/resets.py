@@ -15,8 +15,6 @@ from .layout import (A_T_CLUTCH, CLUTCH_LOCKED, D_CLUTCH, D_EM_SYNC, D_GEAR, D_H
                      X_HC_TAILPIPE, X_LAMBDA_DELAY, X_LAMBDA_SENSOR, X_P_IM, X_W_E, X_W_EM, X_W_IN, X_W_T, X_W_W,
                      X_Z_DRIVER, X_Z_ENGINE)
 from .physics.driveline import coupled_speed
-from .physics.emissions import catalyst_efficiencies
-from .physics.engine import closed_throttle_pressure
 
 
 def _input_group(sim, engine: bool, em: bool, output: bool) -> float:
@@ -84,7 +82,7 @@ def crank(p, x) -> None:
     to the closed-throttle pressure at idle; the lambda sensor starts at its stoichiometric reading."""
     x[X_W_E] = p.engine_idle_speed_rad_s
     x[X_Z_ENGINE] = 0.0
-    x[X_P_IM] = closed_throttle_pressure(x[X_W_E], p.engine_model)
+    x[X_P_IM] = p.engine_cranking_manifold_pressure_pa
     x[X_LAMBDA_DELAY] = 1.0
     x[X_LAMBDA_SENSOR] = 1.0
 
@@ -107,7 +105,7 @@ def stop_engine(sim) -> None:
     x[X_FILM] = 0.0
     x[X_HC_ENGINE_OUT] += purged
     if sim.t > p.catalyst_light_off_time_s:
-        purged *= 1.0 - catalyst_efficiencies(math.inf, p.emission_model)[2]
+        purged *= 1.0 - p.catalyst_run_down_hc_efficiency
     x[X_HC_TAILPIPE] += purged
 
 

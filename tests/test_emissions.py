@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 from scipy.interpolate import make_interp_spline
 
+import hybrid_hev as hh
+from hybrid_hev.parameters import model_parameters
 from hybrid_hev.physics.emissions import catalyst_efficiencies, emission_model, engine_out, species_mass_flows
 
 OFFSET = 0.02
@@ -86,3 +88,9 @@ def test_the_catalyst_cleans_a_stoichiometric_exhaust_and_not_a_rich_one(em):
     assert eta_co == 1.0 and eta_nox == 1.0 and eta_hc > 0.9
     eta_co, eta_nox, _ = catalyst_efficiencies(0.9, em)
     assert eta_co < 0.1 and eta_nox == 1.0
+
+
+def test_an_engine_run_down_purges_its_film_through_the_catalyst_at_the_lean_end():
+    """The run-down's excess air: the HC efficiency the stop reset uses is the table's leanest (0.93)."""
+    p = model_parameters(hh.load_vehicle(), "hybrid")
+    assert p.catalyst_run_down_hc_efficiency == HC_EFF[-1][1]

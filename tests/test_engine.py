@@ -118,6 +118,19 @@ def test_transient_fuel_compensation_cancels_the_film_in_proportion_to_its_gain(
     assert abs(peak[0.0]) > 0.02
 
 
+def test_cranking_leaves_the_manifold_at_the_closed_throttle_steady_state_at_idle():
+    """The pressure the engine-start reset sets: at idle with the throttle closed, the leak flow into the
+    manifold equals the cylinders' draw (dp_im/dt = 0), below ambient."""
+    p = model_parameters(hh.load_vehicle(), "hybrid")
+    x = np.zeros(N_STATE)
+    x[X_P_IM] = p.engine_cranking_manifold_pressure_pa
+    x[X_LAMBDA_DELAY] = x[X_LAMBDA_SENSOR] = 1.0
+    dxdt = np.zeros(N_STATE)
+    engine_rates(x, 0.0, 1.0, p.engine_idle_speed_rad_s, True, p.engine_model, dxdt)
+    assert 0.1 * p.engine_model.ambient_pressure_pa < x[X_P_IM] < 0.5 * p.engine_model.ambient_pressure_pa
+    assert abs(dxdt[X_P_IM]) < 1e-9 * x[X_P_IM]
+
+
 def test_lambda_sensor_reads_through_its_pade_delay_and_lag():
     """Sensor states at 0.9, exhaust at lambda = 1 (feedback off): G(s) = (1 - sT/2) / ((1 + sT/2)(1 + s tau))
     has the step response 1 + A e^(-2t/T) + B e^(-t/tau), A = -2 / (1 - 2 tau/T), B = -(1 + T/(2 tau)) /
