@@ -154,7 +154,10 @@ class Simulation:
         self._t_mark = self.t
         self._pending_loss: dict[str, float] = {}
         self._pending_points: list[Event] = []
-        self._rows = TraceRows(N_STATE, N_DISCRETE, N_MEMORY)
+        # one block for the trace: the output samples, and the two rows of each transition for up to
+        # one transition a second (FTP-75 has about one every 2.5 s)
+        samples = int((self.t_end - self.t) / options.output_step_s) + 1
+        self._rows = TraceRows(N_STATE, N_DISCRETE, N_MEMORY, expected_rows=samples + 2 * int(self.t_end - self.t))
         self._guard_texts: dict[int, str] = {}
         self._out_next = self.t
         self._h = 1e-3

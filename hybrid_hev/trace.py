@@ -15,19 +15,23 @@ _BLOCK_ROWS = 8192
 
 
 class TraceRows:
-    """The sampled rows (t, x, d, q) of a run as they are recorded, in preallocated blocks of
-    ``block_rows`` rows (no per-row objects); :meth:`arrays` joins them into one block."""
+    """The sampled rows (t, x, d, q) of a run as they are recorded, in preallocated blocks (no per-row
+    objects): the first of ``expected_rows`` rows (at least ``block_rows``), the others of
+    ``block_rows``. :meth:`arrays` joins them into one block; a run that fills only the first is
+    handed out without a copy."""
 
-    def __init__(self, n_state: int, n_discrete: int, n_memory: int, block_rows: int = _BLOCK_ROWS):
+    def __init__(self, n_state: int, n_discrete: int, n_memory: int, block_rows: int = _BLOCK_ROWS,
+                 expected_rows: int = 0):
         self._shapes = (n_state, n_discrete, n_memory)
         self._block_rows = block_rows
+        self._next_rows = max(block_rows, expected_rows)   # rows of the next block opened
         self._blocks: list[tuple[np.ndarray, ...]] = []   # filled blocks, of any length
         self._block: tuple[np.ndarray, ...] | None = None  # the block being filled ...
         self._n = 0                                        # ... and its rows in use
 
     def append(self, t: float, x: np.ndarray, d: np.ndarray, q: np.ndarray) -> None:
         """One row."""
-        if self._block is None or self._n == self._block_rows:
+        if self._block is None or self._n == self._block[0].shape[0]:
             self._open_block()
         bt, bx, bd, bq = self._block
         n = self._n
@@ -41,9 +45,9 @@ class TraceRows:
         """Rows at times ``t`` with states ``x`` (one row each) and one discrete state and memory."""
         done = 0
         while done < t.shape[0]:
-            if self._block is None or self._n == self._block_rows:
+            if self._block is None or self._n == self._block[0].shape[0]:
                 self._open_block()
-            take = min(t.shape[0] - done, self._block_rows - self._n)
+            take = min(t.shape[0] - done, self._block[0].shape[0] - self._n)
             bt, bx, bd, bq = self._block
             rows = slice(self._n, self._n + take)
             bt[rows] = t[done:done + take]
@@ -56,7 +60,8 @@ class TraceRows:
     def _open_block(self) -> None:
         """Close the block being filled, if any, and start an empty one."""
         self._close_block()
-        n, (nx, nd, nq) = self._block_rows, self._shapes
+        n, (nx, nd, nq) = self._next_rows, self._shapes
+        self._next_rows = self._block_rows
         self._block = (np.empty(n), np.empty((n, nx)), np.empty((n, nd), dtype=np.int64), np.empty((n, nq)))
 
     def _close_block(self) -> None:

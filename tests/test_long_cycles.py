@@ -32,8 +32,9 @@ def test_a_cycle_that_ends_moving_cannot_be_repeated():
         hh.load_cycle("eudc").repeated(0)
 
 
-def test_trace_rows_keep_every_row_in_order_across_blocks():
-    rows = TraceRows(3, 2, 1, block_rows=4)
+@pytest.mark.parametrize("expected_rows", [0, 7, 18])
+def test_trace_rows_keep_every_row_in_order_across_blocks(expected_rows):
+    rows = TraceRows(3, 2, 1, block_rows=4, expected_rows=expected_rows)
     expected_t = []
     for k in range(3):  # single rows and blocks of rows, crossing block boundaries
         t0 = 10.0 * k
@@ -48,6 +49,8 @@ def test_trace_rows_keep_every_row_in_order_across_blocks():
     assert d.dtype == np.int64 and d.shape == (18, 2) and q.shape == (18, 1)
     np.testing.assert_array_equal(d[:, 1], [1, 2, 2, 2, 2, 2] * 3)
     assert rows.arrays()[0] is t  # joined once
+    # rows that fit the first block come back as views of it; more are joined into new arrays
+    assert (t.base is not None) == (expected_rows >= 18)
 
 
 @pytest.fixture(scope="module")
