@@ -282,3 +282,26 @@ def test_a_cycle_without_a_start_comment_starts_cold(ramp):
 def test_start_comment_must_say_cold_or_hot_once(lines):
     with pytest.raises(CycleError, match="start"):
         DriveCycle("c", [0.0, 1.0], [0.0, 0.0], [0.0, 0.0], "test", lines)
+
+
+def _searched(xs, ys, x):
+    """Linear interpolation with the bracket found by a binary search (the look-up's reference)."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    k = np.searchsorted(xs, x, side="right") - 1
+    return ys[k] + (x - xs[k]) / (xs[k + 1] - xs[k]) * (ys[k + 1] - ys[k])
+
+
+@pytest.mark.parametrize("xs", [np.arange(0.0, 1875.0),                          # a 1 Hz drive cycle
+                                np.linspace(0.0, 733.0, 64),                    # the full-load curve
+                                np.cumsum(np.random.default_rng(3).uniform(0.1, 3.0, 200)),  # uneven
+                                np.array([0.0, 1.0, 1.0, 2.0, 4.0])])           # a step
+def test_the_compiled_look_up_brackets_every_point_as_a_binary_search_does(xs):
+    from hybrid_hev.physics.tables import interp_linear
+    ys = np.cos(xs) + xs
+    inside = np.random.default_rng(4).uniform(xs[0] - 1.0, xs[-1] + 1.0, 2000)
+    points = np.concatenate([inside, xs, np.nextafter(xs, -np.inf), np.nextafter(xs, np.inf)])
+    for x in points:
+        assert interp_linear(xs, ys, x) == _searched(xs, ys, x), x

@@ -7,13 +7,19 @@ import numpy as np
 @nb.njit(cache=True, error_model="numpy")
 def _bracket(xs, x):
     """(k, w) with x at weight w between xs[k] and xs[k + 1] (xs increasing); k = -1 below the table,
-    k = len(xs) - 1 at or above its end."""
+    k = len(xs) - 1 at or above its end.
+
+    An evenly sampled table (a drive cycle, the full-load curve) is indexed directly; the index is
+    checked against the table, and any other table searched: the same k either way. Searching the
+    drive cycle (twice) and the full-load curve took 33 of the flow's 169 ns on FTP-75 hybrid."""
     n = xs.shape[0]
     if x <= xs[0]:
         return -1, 0.0
     if x >= xs[n - 1]:
         return n - 1, 0.0
-    k = np.searchsorted(xs, x, side="right") - 1
+    k = min(max(int((x - xs[0]) / (xs[n - 1] - xs[0]) * (n - 1)), 0), n - 2)
+    if not xs[k] <= x < xs[k + 1]:
+        k = np.searchsorted(xs, x, side="right") - 1
     return k, (x - xs[k]) / (xs[k + 1] - xs[k])
 
 
