@@ -90,6 +90,12 @@ def first_positive_guard(sig, g_index, g_sign, g_thr, g_nterm):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
+def _copy(src, dst):
+    for e in range(src.shape[0]):
+        dst[e] = src[e]
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _bisections(width, tol):
     """How many bisections take a bracket of ``width`` to at most ``tol``."""
     return max(0, int(math.ceil(math.log2(width / tol))))
@@ -200,8 +206,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     aux = np.zeros(_N_AUX)
     g_now = np.empty(n_guard)
     g_new = np.empty(n_guard)
-    g_ta = np.empty(n_guard)  # the guards at the start and the end of the interval searched (buffers
-    g_tb = np.empty(n_guard)  # swapped with g_now, not copied)
+    g_ta = np.empty(n_guard)  # the guards at the start and the end of the interval searched (copied
+    g_tb = np.empty(n_guard)  # from g_now: swapping the arrays would count references at each swap)
     masked = np.zeros(n_guard, dtype=np.bool_)
     masked_at_ta = np.zeros(n_guard, dtype=np.bool_)
     dx_last = np.empty(n_dyn)  # the accepted step that made the Jacobian due: its change of the
@@ -326,7 +332,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         ta = t
         tb = -1.0
         for j in range(1, n_sub + 1):
-            g_ta, g_now = g_now, g_ta  # the guards at ta stay for a search; g_now takes those at tj
+            _copy(g_now, g_ta)  # the guards at ta stay for a search; g_now takes those at tj
             if j < n_sub:
                 tj = t + (t_new - t) * j / n_sub
                 dense(t, h, x, k1, k2, f0, f1, n_dyn, tj, xs)
@@ -335,8 +341,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                 guard_values(sig, g_index, g_sign, g_thr, g_nterm, g_now)
             else:
                 tj = t_new
-                for e in range(n_guard):
-                    g_now[e] = g_new[e]
+                _copy(g_new, g_now)
             any_pos = False
             for e in range(n_guard):
                 masked_at_ta[e] = masked[e]
@@ -352,7 +357,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         if tb >= 0.0:
             # --- the earliest time any unmasked guard is positive, within [ta, tb]: regula falsi on
             # the unmasked guard largest at tb (fa <= 0 < fb), its ends weighted by Anderson-Bjorck
-            g_tb, g_now = g_now, g_tb
+            _copy(g_now, g_tb)
             wa = 1.0
             wb = 1.0
             kept = 0  # the end the last step kept: -1 ta, +1 tb
@@ -380,7 +385,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                     elif kept == -1:
                         m = 1.0 - fm / fb
                         wa *= m if m > 0.0 else 0.5
-                    g_tb, g_now = g_now, g_tb
+                    _copy(g_now, g_tb)
                     tb = tm
                     wb = 1.0
                     kept = -1
@@ -388,7 +393,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                     if kept == 1:
                         m = 1.0 - fm / fa if fa < 0.0 else 0.5
                         wb *= m if m > 0.0 else 0.5
-                    g_ta, g_now = g_now, g_ta
+                    _copy(g_now, g_ta)
                     ta = tm
                     wa = 1.0
                     kept = 1
