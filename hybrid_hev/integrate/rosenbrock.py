@@ -405,9 +405,11 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             out_n, out_next = _write_samples(t, h, x, k1, k2, f0, f1, n_dyn, tb, out_dt, out_next, out_t, out_x,
                                              out_n, y)
             return STATUS_EVENT, tb, xs.copy(), fired, h, out_n, out_next, steps, rejected, evals, jacs
-        # --- accept: output samples, then move on
-        out_n, out_next = _write_samples(t, h, x, k1, k2, f0, f1, n_dyn, t_new, out_dt, out_next, out_t, out_x,
-                                         out_n, y)
+        # --- accept: output samples (called only when one is due: the call counts references to its
+        # arrays), then move on
+        if out_next <= t_new:
+            out_n, out_next = _write_samples(t, h, x, k1, k2, f0, f1, n_dyn, t_new, out_dt, out_next, out_t, out_x,
+                                             out_n, y)
         if jac_age >= jac_every:  # the fit test before the next step needs this one
             for i in range(n_dyn):
                 dx_last[i] = y1[i] - x[i]
