@@ -257,7 +257,7 @@ class Simulation:
         before = self.x.copy()
         d_before = self.d.copy()
         self._record_row()
-        source = self.automaton.location_of(edge.component, self.d)
+        source = edge.source  # it was enabled here
         self._set_location(edge)
         self._pending_loss = {}
         self._pending_points = []
