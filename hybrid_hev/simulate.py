@@ -20,7 +20,7 @@ from .automaton import Edge
 from .drive_cycle import DriveCycle
 from .events import Event, EventLog
 from .integrate import powertrain, rosenbrock
-from .integrate.reference import advance_reference
+from .integrate.reference import OUTPUT_ROWS as REFERENCE_OUTPUT_ROWS, advance_reference
 from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, MODE_STANDSTILL,
                      N_DISCRETE, N_DYNAMIC, N_MEMORY, N_STATE, SIGNAL_NAMES, X_FILM, X_I_EM, X_LAMBDA_DELAY,
                      X_LAMBDA_SENSOR, X_P_IM, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W,
@@ -33,9 +33,6 @@ from .supervisor import build_automaton
 from .trace import TraceRows
 
 __all__ = ["SimulationOptions", "SimulationError", "ChatteringError", "Simulation"]
-
-_BUFFER_ROWS = 4096
-
 
 class SimulationError(RuntimeError):
     """The simulation cannot continue (step size collapse, depleted battery, ...)."""
@@ -164,9 +161,6 @@ class Simulation:
         self._dxdt = np.zeros(N_STATE)
         self._sig = np.zeros(16)
         self._aux = np.zeros(16)
-        # output rows of one integration stretch, copied into the trace after each (allocated once)
-        self._buf_t = np.empty(_BUFFER_ROWS)
-        self._buf_x = np.empty((_BUFFER_ROWS, N_STATE))
         self._atol = options.atol * _ATOL_SCALE
         # by discrete state: its enabled edges and their guards' structure (both depend on it alone)
         self._guard_plans: dict[bytes, tuple] = {}
@@ -312,17 +306,18 @@ class Simulation:
         candidates = self._candidates
         g_index, g_sign, g_thr, g_nterm = self._guards
         o = self.options
-        buf_t, buf_x = self._buf_t, self._buf_x
         wall = _time.perf_counter()
-        if o.backend == "fast":
+        if o.backend == "fast":  # the output samples go straight into the trace
+            out_t, out_x = self._rows.free_rows()
             status, t, x, fired, h, n_out, out_next, steps, rejected, evals, jacs = powertrain.advance(
                 self.t, self.x, self.t_end, self.d, self.q, self.p_record, self.cycle_data, self.breaks,
                 g_index, g_sign, g_thr, g_nterm, o.rtol, self._atol, N_DYNAMIC, self._h, o.max_step_s,
                 o.guard_resolution_s, o.event_tolerance_s, o.jacobian_reuse_steps, o.output_step_s,
-                self._out_next, buf_t, buf_x, 0)
+                self._out_next, out_t, out_x, 0)
         else:
+            out_t, out_x = self._rows.free_rows(REFERENCE_OUTPUT_ROWS)
             status, t, x, fired, h, n_out, out_next, steps, rejected, evals = advance_reference(
-                self, g_index, g_sign, g_thr, g_nterm, buf_t, buf_x)
+                self, g_index, g_sign, g_thr, g_nterm, out_t, out_x)
             jacs = 0
         self.stats["integrator_s"] += _time.perf_counter() - wall
         self.stats["steps"] += steps
@@ -330,8 +325,7 @@ class Simulation:
         self.stats["evaluations"] += evals
         self.stats["jacobians"] += jacs
         self.stats["advance_calls"] += 1
-        if n_out:
-            self._rows.extend(buf_t[:n_out], buf_x[:n_out], self.d, self.q)
+        self._rows.take(n_out, self.d, self.q)
         self._out_next = out_next
         self._h = max(h, 1e-6)
         self.t = float(t)

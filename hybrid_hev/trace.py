@@ -41,26 +41,27 @@ class TraceRows:
         bq[n] = q
         self._n = n + 1
 
-    def extend(self, t: np.ndarray, x: np.ndarray, d: np.ndarray, q: np.ndarray) -> None:
-        """Rows at times ``t`` with states ``x`` (one row each) and one discrete state and memory."""
-        done = 0
-        while done < t.shape[0]:
-            if self._block is None or self._n == self._block[0].shape[0]:
-                self._open_block()
-            take = min(t.shape[0] - done, self._block[0].shape[0] - self._n)
-            bt, bx, bd, bq = self._block
-            rows = slice(self._n, self._n + take)
-            bt[rows] = t[done:done + take]
-            bx[rows] = x[done:done + take]
-            bd[rows] = d
-            bq[rows] = q
-            self._n += take
-            done += take
+    def free_rows(self, at_least: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """Views (t, x) of the free rows of the block being filled, at least ``at_least`` of them (a
+        new block if fewer are left), for a writer that fills them in place; :meth:`take` keeps
+        those it filled."""
+        if self._block is None or self._block[0].shape[0] - self._n < at_least:
+            self._open_block(at_least)
+        return self._block[0][self._n:], self._block[1][self._n:]
 
-    def _open_block(self) -> None:
+    def take(self, n_rows: int, d: np.ndarray, q: np.ndarray) -> None:
+        """Keep the first ``n_rows`` rows filled in place since :meth:`free_rows`, all with discrete
+        state ``d`` and memory ``q``."""
+        if n_rows:
+            _, _, bd, bq = self._block
+            bd[self._n:self._n + n_rows] = d
+            bq[self._n:self._n + n_rows] = q
+            self._n += n_rows
+
+    def _open_block(self, at_least: int = 1) -> None:
         """Close the block being filled, if any, and start an empty one."""
         self._close_block()
-        n, (nx, nd, nq) = self._next_rows, self._shapes
+        n, (nx, nd, nq) = max(self._next_rows, at_least), self._shapes
         self._next_rows = self._block_rows
         self._block = (np.empty(n), np.empty((n, nx)), np.empty((n, nd), dtype=np.int64), np.empty((n, nq)))
 

@@ -32,15 +32,27 @@ def test_a_cycle_that_ends_moving_cannot_be_repeated():
         hh.load_cycle("eudc").repeated(0)
 
 
+def _write_in_place(rows, ts, d, q):
+    """Fill rows as the integrator does: as many as the block has free, then ask again."""
+    done = 0
+    while done < len(ts):
+        out_t, out_x = rows.free_rows()
+        n = min(len(ts) - done, out_t.shape[0])
+        out_t[:n] = ts[done:done + n]
+        out_x[:n] = np.column_stack([ts[done:done + n]] * out_x.shape[1])
+        rows.take(n, d, q)
+        done += n
+
+
 @pytest.mark.parametrize("expected_rows", [0, 7, 18])
 def test_trace_rows_keep_every_row_in_order_across_blocks(expected_rows):
     rows = TraceRows(3, 2, 1, block_rows=4, expected_rows=expected_rows)
     expected_t = []
-    for k in range(3):  # single rows and blocks of rows, crossing block boundaries
+    for k in range(3):  # single rows and rows written in place, crossing block boundaries
         t0 = 10.0 * k
         rows.append(t0, np.array([t0, 1.0, 2.0]), np.array([k, 1]), np.array([0.5 * k]))
         block_t = t0 + np.arange(1.0, 6.0)
-        rows.extend(block_t, np.column_stack([block_t, block_t, block_t]), np.array([k, 2]), np.array([k]))
+        _write_in_place(rows, block_t, np.array([k, 2]), np.array([k]))
         expected_t += [t0, *block_t]
     t, x, d, q = rows.arrays()
     assert len(rows) == 18
@@ -51,6 +63,20 @@ def test_trace_rows_keep_every_row_in_order_across_blocks(expected_rows):
     assert rows.arrays()[0] is t  # joined once
     # rows that fit the first block come back as views of it; more are joined into new arrays
     assert (t.base is not None) == (expected_rows >= 18)
+
+
+def test_free_rows_opens_a_block_with_as_many_rows_as_asked():
+    rows = TraceRows(3, 2, 1, block_rows=4)
+    rows.append(0.0, np.zeros(3), np.zeros(2, dtype=np.int64), np.zeros(1))
+    out_t, out_x = rows.free_rows(10)  # 3 free rows left in the first block: a new one of 10
+    assert out_t.shape == (10,) and out_x.shape == (10, 3)
+    out_t[:2] = [1.0, 2.0]
+    out_x[:2] = 7.0
+    rows.take(2, np.array([3, 4]), np.array([0.5]))
+    t, x, d, q = rows.arrays()
+    np.testing.assert_array_equal(t, [0.0, 1.0, 2.0])
+    np.testing.assert_array_equal(d[1:], [[3, 4], [3, 4]])
+    assert x[2, 1] == 7.0 and q[2, 0] == 0.5
 
 
 @pytest.fixture(scope="module")

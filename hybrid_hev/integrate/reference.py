@@ -25,6 +25,10 @@ _QUADRATURE_ATOL[X_FUEL - N_DYNAMIC] = 1e-7            # fuel [kg]
 _QUADRATURE_ATOL[X_DISTANCE - N_DYNAMIC] = 1e-3        # distance [m]
 _QUADRATURE_ATOL[[k - N_DYNAMIC for k in (X_CO_ENGINE_OUT, X_NOX_ENGINE_OUT, X_HC_ENGINE_OUT, X_CO_TAILPIPE,
                                           X_NOX_TAILPIPE, X_HC_TAILPIPE)]] = 1e-9  # emitted masses [kg]
+# a stretch returns for more output rows once fewer than _HEADROOM_ROWS are left (the samples of one
+# interval between breakpoints must fit); it asks for OUTPUT_ROWS free rows
+_HEADROOM_ROWS = 1000
+OUTPUT_ROWS = 2 * _HEADROOM_ROWS
 
 
 def _past_root(event, dense, t_root, t_max):
@@ -99,6 +103,6 @@ def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
                         if (armed[j] or te.size) and events[j](t_event, x_event) > 0.0)
             return STATUS_EVENT, t_event, x_event, fired, 1e-3, n_out, out_next, steps, 0, evals
         t, x = t1, ys[:, -1].copy()
-        if n_out > out_t.shape[0] - 1000:
+        if n_out > out_t.shape[0] - _HEADROOM_ROWS:
             return STATUS_BUFFER, t, x, -1, 1e-3, n_out, out_next, steps, 0, evals
     return STATUS_STOP, t, x, -1, 1e-3, n_out, out_next, steps, 0, evals
