@@ -9,7 +9,9 @@ Rigid bodies: engine (E), gearbox input shaft with clutch disc and, when synchro
 gearbox output shaft with propeller-shaft inertia (O), final drive (F), wheels with the car's mass (W).
 A locked clutch joins E and I, an engaged gear joins I and O (w_in = i_t w_t); joined bodies share one
 acceleration from the summed torques over the summed reflected inertias (eq. 2.2-2.7). Two flexible
-shafts connect O-F (propeller, 2.11) and F-W (drive shaft, 2.13).
+shafts connect O-F (propeller, 2.11) and F-W (drive shaft, 2.13). Parked (:func:`is_parked`), the flow
+holds O, F and the two twists still and leaves their damping out of the losses: the simulation solves
+them in closed form there (:mod:`hybrid_hev.parked_driveline`).
 
 Compiled for speed: the package's compiled functions use numba's ``error_model="numpy"`` (a division
 by zero gives inf or nan, which the simulation reports as a non-finite state, instead of raising), and
@@ -43,6 +45,14 @@ from .physics.machine import current_controller_voltage, current_derivative, cur
 from .physics.resistance import aerodynamic_force, grade_force, rolling_force
 from .physics.tables import cycle_reference
 
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def is_parked(d):
+    """The car held by the brakes with the gearbox in neutral, no shift under way: the output shaft, the
+    propeller shaft, the final drive and the drive shaft then ring as a linear system that no other
+    state and no guard reads, and :mod:`hybrid_hev.parked_driveline` advances them in closed form."""
+    return d[D_HELD] == 1 and d[D_GEAR] == 0 and d[D_SHIFT_TARGET] == 0
+
+
 FLARE_SPEED_RAD_S = 30.0  # engine flare above the input shaft when the clutch cannot pass the request
 FLARE_RAMP_NM = 20.0      # excess request over which the flare builds up (keeps the flow continuous)
 
@@ -63,6 +73,7 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
     locked = clutch == CLUTCH_LOCKED
     slipping = clutch == CLUTCH_SLIPPING
     in_gear = gear > 0
+    parked = is_parked(d)  # the four output-side states held still, their damping left out
 
     w_e = x[X_W_E]
     w_in = x[X_W_IN]
@@ -271,6 +282,8 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
     dxdt[X_W_W] = a_w
     dxdt[X_PHI_P] = w_t - i_f * w_f
     dxdt[X_PHI_D] = w_f - w_w
+    if parked:
+        dxdt[X_W_T] = dxdt[X_W_F] = dxdt[X_PHI_P] = dxdt[X_PHI_D] = 0.0
     if synced:
         dxdt[X_W_EM] = a_in
     else:
@@ -299,11 +312,14 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
     dxdt[X_E_BRAKE] = f_brake * v_moving
     dxdt[X_E_RESIST] = (f_aero + f_roll) * v
     dxdt[X_E_GRADE] = f_grade * v
-    damp = (p.propeller_shaft_damping_nms_per_rad * (w_t - i_f * w_f) ** 2
-            + p.drive_shaft_damping_nms_per_rad * (w_f - w_w) ** 2
-            + p.gearbox_output_damping_nms_per_rad * w_t * w_t
-            + p.gearbox_input_damping_nms_per_rad * w_in * w_in
-            + p.final_drive_damping_nms_per_rad * w_f * w_f)
+    if parked:
+        damp = p.gearbox_input_damping_nms_per_rad * w_in * w_in
+    else:
+        damp = (p.propeller_shaft_damping_nms_per_rad * (w_t - i_f * w_f) ** 2
+                + p.drive_shaft_damping_nms_per_rad * (w_f - w_w) ** 2
+                + p.gearbox_output_damping_nms_per_rad * w_t * w_t
+                + p.gearbox_input_damping_nms_per_rad * w_in * w_in
+                + p.final_drive_damping_nms_per_rad * w_f * w_f)
     if not synced:
         damp += p.machine_drag_nms_per_rad * w_em * w_em
     dxdt[X_E_DAMP] = damp

@@ -25,9 +25,10 @@ from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON,
                      N_DISCRETE, N_DYNAMIC, N_MEMORY, N_STATE, SIGNAL_NAMES, X_FILM, X_I_EM, X_LAMBDA_DELAY,
                      X_LAMBDA_SENSOR, X_P_IM, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W,
                      X_Z_DRIVER, X_Z_ENGINE, X_Z_LAMBDA)
-from .model import evaluate
+from .model import evaluate, is_parked
 from .parameter_record import parameter_record
 from .parameters import VehicleParameters, model_parameters
+from .parked_driveline import ParkedDriveline, parked_driveline
 from .resets import crank
 from .supervisor import build_automaton
 from .trace import TraceRows
@@ -162,6 +163,7 @@ class Simulation:
         self._sig = np.zeros(16)
         self._aux = np.zeros(16)
         self._atol = options.atol * _ATOL_SCALE
+        self._parked: ParkedDriveline | None = None  # the parked driveline's modes, at the first stop
         # by discrete state: its enabled edges and their guards' structure (both depend on it alone)
         self._guard_plans: dict[bytes, tuple] = {}
         # the enabled edges of the settled location and their guards' arrays, for the next stretch
@@ -325,11 +327,17 @@ class Simulation:
         self.stats["evaluations"] += evals
         self.stats["jacobians"] += jacs
         self.stats["advance_calls"] += 1
+        x = np.ascontiguousarray(x, dtype=np.float64)  # both paths return a new array: no copy
+        if is_parked.py_func(self.d):  # the flow held the parked driveline still: put it where it went
+            if self._parked is None:
+                self._parked = parked_driveline(self)
+            self._parked.advance(self.t, self.x, out_t[:n_out], out_x[:n_out])
+            self._parked.advance(self.t, self.x, np.full(1, t), x.reshape(1, -1))
         self._rows.take(n_out, self.d, self.q)
         self._out_next = out_next
         self._h = max(h, 1e-6)
         self.t = float(t)
-        self.x = np.ascontiguousarray(x, dtype=np.float64)  # both paths return a new array: no copy
+        self.x = x
         if status == rosenbrock.STATUS_STEP_FAIL:
             raise SimulationError(f"t = {self.t:.6f} s: step size collapsed in location "
                                   f"{self.automaton.location_of('powertrain', self.d)}")
