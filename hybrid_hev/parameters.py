@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import tomllib
 from collections import namedtuple
@@ -467,6 +468,7 @@ def _model_values(params: VehicleParameters, strategy: str) -> dict[str, Any]:
     torque = np.zeros_like(speeds)
     derived_full_load_curve(speeds, flat["engine_model"], torque)
     flat["engine_full_load_torque_nm"] = torque
+    speeds.flags.writeable = torque.flags.writeable = False  # shared by every run of these parameters
     # derived, for the resets: the manifold pressure that cranking leaves at idle, and the catalyst's
     # HC efficiency in the excess air of an engine run-down (the lean end of its table)
     flat["engine_cranking_manifold_pressure_pa"] = closed_throttle_pressure(flat["engine_idle_speed_rad_s"],
@@ -489,7 +491,10 @@ def _engine_model(engine: Engine) -> EngineModel:
 ModelParameters = namedtuple("ModelParameters", sorted(_model_values(load_vehicle(), "hybrid")))
 
 
+@functools.lru_cache(maxsize=32)
 def model_parameters(params: VehicleParameters, strategy: str):
     """The flat namedtuple of the model's parameters: SI units (rad/s), clutch chosen by strategy.
-    Compiled code reads it as :func:`hybrid_hev.parameter_record.parameter_record`."""
+    Compiled code reads it as :func:`hybrid_hev.parameter_record.parameter_record`. Derived once per
+    vehicle and strategy (about 1 ms: the full-load curve is the engine model's steady state); its
+    two arrays are read-only."""
     return ModelParameters(**_model_values(params, strategy))
