@@ -45,6 +45,7 @@ from .physics.machine import current_controller_voltage, current_derivative, cur
 from .physics.resistance import aerodynamic_force, grade_force, rolling_force
 from .physics.tables import cycle_reference
 
+
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def is_parked(d):
     """The car held by the brakes with the gearbox in neutral, no shift under way: the output shaft, the

@@ -64,11 +64,11 @@ class ParkedDriveline:
             return dxdt[PARKED_STATES], dxdt[X_E_DAMP]
 
         f0, p0 = rates(np.zeros(n))
-        a = np.empty((n, n))
-        loss = np.array([rates(unit[j])[1] - p0 for j in range(n)])
+        columns = [rates(unit[j]) for j in range(n)]
+        a = np.column_stack([f - f0 for f, _ in columns])
+        loss = np.array([p - p0 for _, p in columns])
         q = np.diag(loss)
         for j in range(n):
-            a[:, j] = rates(unit[j])[0] - f0
             for i in range(j):
                 q[i, j] = q[j, i] = 0.5 * (rates(unit[i] + unit[j])[1] - p0 - loss[i] - loss[j])
         self.matrix, self.loss_form = a, q  # A [1/s and rad/s per rad] and D [W per unit state squared]

@@ -35,6 +35,7 @@ from .trace import TraceRows
 
 __all__ = ["SimulationOptions", "SimulationError", "ChatteringError", "Simulation"]
 
+
 class SimulationError(RuntimeError):
     """The simulation cannot continue (step size collapse, depleted battery, ...)."""
 

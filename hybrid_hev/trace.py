@@ -59,7 +59,7 @@ class TraceRows:
             self._n += n_rows
 
     def _open_block(self, at_least: int = 1) -> None:
-        """Close the block being filled, if any, and start an empty one."""
+        """Close the block being filled, if any, and start an empty one of at least ``at_least`` rows."""
         self._close_block()
         n, (nx, nd, nq) = max(self._next_rows, at_least), self._shapes
         self._next_rows = self._block_rows
