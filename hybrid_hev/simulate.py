@@ -264,7 +264,7 @@ class Simulation:
         if edge.component == "powertrain":
             kind = "clutch" if d_before[D_MODE] == self.d[D_MODE] else "mode"
         energy = sum(self._pending_loss.values())
-        energy_kind = ",".join(k for k in self._pending_loss)
+        energy_kind = ",".join(self._pending_loss)
         if index not in self._guard_texts:
             self._guard_texts[index] = edge.guard_text(self.p)
         self.log.append(Event(self.t, kind, source, edge.target, edge.label, self._guard_texts[index], self.x.copy(),
