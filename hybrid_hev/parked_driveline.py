@@ -71,8 +71,7 @@ class ParkedDriveline:
         for j in range(n):
             for i in range(j):
                 q[i, j] = q[j, i] = 0.5 * (rates(unit[i] + unit[j])[1] - p0 - loss[i] - loss[j])
-        self.matrix, self.loss_form = a, q  # A [1/s and rad/s per rad] and D [W per unit state squared]
-        self.rates, self.vectors = np.linalg.eig(a)
+        self.rates, self.vectors = np.linalg.eig(a)  # of A [1/s and rad/s per rad]; D is q [W per unit state squared]
         self._inverse = np.linalg.inv(self.vectors)
         self._loss_modes = self.vectors.T @ q @ self.vectors
 

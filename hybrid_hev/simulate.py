@@ -28,7 +28,7 @@ from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON,
 from .model import evaluate, is_parked
 from .parameter_record import parameter_record
 from .parameters import VehicleParameters, model_parameters
-from .parked_driveline import ParkedDriveline, parked_driveline
+from .parked_driveline import parked_driveline
 from .resets import crank
 from .supervisor import build_automaton
 from .trace import TraceRows
@@ -164,7 +164,6 @@ class Simulation:
         self._sig = np.zeros(16)
         self._aux = np.zeros(16)
         self._atol = options.atol * _ATOL_SCALE
-        self._parked: ParkedDriveline | None = None  # the parked driveline's modes, at the first stop
         # by discrete state: its enabled edges and their guards' structure (both depend on it alone)
         self._guard_plans: dict[bytes, tuple] = {}
         # the enabled edges of the settled location and their guards' arrays, for the next stretch
@@ -330,10 +329,9 @@ class Simulation:
         self.stats["advance_calls"] += 1
         x = np.ascontiguousarray(x, dtype=np.float64)  # both paths return a new array: no copy
         if is_parked.py_func(self.d):  # the flow held the parked driveline still: put it where it went
-            if self._parked is None:
-                self._parked = parked_driveline(self)
-            self._parked.advance(self.t, self.x, out_t[:n_out], out_x[:n_out])
-            self._parked.advance(self.t, self.x, np.full(1, t), x.reshape(1, -1))
+            parked = parked_driveline(self)
+            parked.advance(self.t, self.x, out_t[:n_out], out_x[:n_out])
+            parked.advance(self.t, self.x, np.full(1, t), x.reshape(1, -1))
         self._rows.take(n_out, self.d, self.q)
         self._out_next = out_next
         self._h = max(h, 1e-6)
