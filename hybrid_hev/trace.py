@@ -8,6 +8,7 @@ import numpy as np
 from .layout import (AUX_NAMES, CLUTCH_NAMES, D_CLUTCH, D_GEAR, D_MODE, N_AUX, N_STATE, STATE_NAMES, X_W_F,
                      X_W_T, X_W_W, X_SOC)
 from .model import evaluate
+from .physics.tables import cycle_reference
 
 __all__ = ["Trace", "TraceRows"]
 
@@ -98,26 +99,36 @@ def _auxiliary(ts, xs, ds, qs, p, data):
     return out
 
 
+@nb.njit(cache=True, error_model="numpy")
+def _reference_speed(ts, data):
+    """The drive cycle's reference speed [m/s] at each time, as the flow reads it."""
+    out = np.empty(ts.shape[0])
+    for k in range(ts.shape[0]):
+        out[k] = cycle_reference(data, ts[k])[0]
+    return out
+
+
 class Trace:
     """Sampled run: a row every output step plus the rows just before and after each event.
 
     ``trace["speed_kmh"]``, ``trace.columns``; ``trace.uniform`` masks the regular output-step rows.
-    ``params`` is the run's :func:`hybrid_hev.parameter_record.parameter_record`.
+    ``params`` is the run's :func:`hybrid_hev.parameter_record.parameter_record`. The model's
+    auxiliary outputs (torques, powers, ...; ``AUX_NAMES``) take a flow evaluation per row: they are
+    computed when one of them is first read.
     """
 
     def __init__(self, t, x, d, q, params, cycle_data, mode_names: dict[int, str], output_step_s: float):
         if np.any(np.diff(t) < 0.0):  # the simulator records in time order; others may not
             order = np.argsort(t, kind="stable")
             t, x, d, q = t[order], x[order], d[order], q[order]
-        aux = _auxiliary(t, x, d, q, params, cycle_data)
+        self._rows = (t, x, d, q, params, cycle_data)  # for the auxiliary outputs
         p = params[0]
-        cols: dict[str, np.ndarray] = {"t_s": t}
+        cols: dict[str, np.ndarray | None] = {"t_s": t}
         for i, name in enumerate(STATE_NAMES):
             cols[name] = x[:, i]
-        for i, name in enumerate(AUX_NAMES):
-            cols[name] = aux[:, i]
+        cols.update(dict.fromkeys(AUX_NAMES))  # not computed yet
         cols["speed_kmh"] = x[:, X_W_W] * p["vehicle_wheel_radius_m"] * 3.6
-        cols["ref_speed_kmh"] = cols["v_ref_mps"] * 3.6
+        cols["ref_speed_kmh"] = _reference_speed(t, cycle_data) * 3.6
         cols["speed_error_kmh"] = cols["speed_kmh"] - cols["ref_speed_kmh"]
         # speed differences across the flexible shafts, their twist rates (thesis Figures 3.5-3.8)
         cols["prop_shaft_speed_diff_rad_s"] = x[:, X_W_T] - p["final_drive_ratio"] * x[:, X_W_F]
@@ -139,9 +150,14 @@ class Trace:
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
-            return self._cols[name]
+            column = self._cols[name]
         except KeyError:
             raise KeyError(f"no trace column '{name}'; columns: {', '.join(self._cols)}") from None
+        if column is None:  # an auxiliary output, not computed yet: compute them all
+            aux = _auxiliary(*self._rows)
+            self._cols.update((n, aux[:, i]) for i, n in enumerate(AUX_NAMES))
+            column = self._cols[name]
+        return column
 
     def __len__(self) -> int:
         return self._cols["t_s"].shape[0]

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import hybrid_hev as hh
-from hybrid_hev.layout import (CLUTCH_LOCKED, D_CLUTCH, D_GEAR, D_MODE, D_SHIFT_TARGET, MODE_CHARGING, MODE_HYBRID,
-                               MODE_STANDSTILL, N_MEMORY)
+from hybrid_hev.layout import (AUX_NAMES, CLUTCH_LOCKED, D_CLUTCH, D_GEAR, D_MODE, D_SHIFT_TARGET, MODE_CHARGING,
+                               MODE_HYBRID, MODE_STANDSTILL, N_MEMORY)
 
 CYCLES = ("eudc", "ftp75")
 DRIVING = [(c, s) for c in CYCLES for s in ("hybrid", "ice")]
@@ -284,6 +284,24 @@ def test_trace_is_finite_and_soc_physical(run, cycle, strategy):
     # (the conventional car's creep at 1.6 km/h on FTP-75 near t = 1250 s, clutch on and off: 1.1 cm)
     assert np.all(np.diff(r.trace["fuel_kg"]) >= -1e-6 * r.fuel_kg)
     assert np.all(np.diff(r.trace["distance_m"]) >= -2e-2)
+
+
+def test_trace_auxiliary_outputs_are_the_models_at_each_row():
+    """The auxiliary columns, computed on first read, are the compiled model's outputs at each row; the
+    reference speed column, computed without them, is the model's v_ref to the bit."""
+    vehicle = hh.load_vehicle().replace(**{"supervisor.ecms_lambda": 2.4})
+    sim = hh.Simulation(hh.load_cycle("eudc"), vehicle, "hybrid").run()
+    trace = hh.Result.from_simulation(sim).trace
+    ref = trace["ref_speed_kmh"].copy()
+    assert np.array_equal(trace["v_ref_mps"] * 3.6, ref)
+    t, x, d, q = sim.rows()
+    rows = np.flatnonzero(np.diff(d[:, D_MODE]))  # rows on both sides of mode changes
+    assert len(rows) >= 5
+    for k in np.r_[rows, rows + 1]:
+        sim.t, sim.x, sim.q = float(t[k]), x[k].copy(), q[k].copy()
+        aux = sim.outputs(d[k])
+        for i, name in enumerate(AUX_NAMES):
+            assert trace[name][k] == aux[i], (name, k)
 
 
 @pytest.mark.parametrize("cycle", CYCLES)
