@@ -35,6 +35,8 @@ class Condition:
 
     ``implies`` lists conditions that hold whenever this one does, for every valid parameter set (the
     parameter validation guarantees the threshold order); :func:`dominated_edges` uses them.
+    ``reads_memory`` says that the threshold reads the event memory ``q``; one that does not depends
+    on the parameters and the discrete state alone, and is resolved once per discrete state.
     """
 
     signal: int
@@ -42,6 +44,7 @@ class Condition:
     threshold: Threshold
     text: str
     implies: tuple["Condition", ...] = ()
+    reads_memory: bool = False
 
     @property
     def sign(self) -> float:

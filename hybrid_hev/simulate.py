@@ -88,22 +88,27 @@ _ATOL_SCALE[[X_LAMBDA_DELAY, X_LAMBDA_SENSOR]] = 1.0
 _ATOL_SCALE[X_Z_LAMBDA] = 0.1
 
 
-def _guard_structure(edges: list[Edge]):
-    """The integrator's arrays of the guards of ``edges`` but for the thresholds: (signal index, sign,
-    number of terms) per edge and term, and (edge, term, threshold function) of every term."""
+def _guard_structure(edges: list[Edge], p, q: np.ndarray, d: np.ndarray):
+    """The integrator's arrays of the guards of ``edges`` in discrete state ``d``: (signal index, sign,
+    threshold, number of terms) per edge and term, the thresholds that read the event memory left
+    at zero, and (edge, term, threshold function) of each of those."""
     n = len(edges)
     k = max([len(e.conditions) for e in edges] + [1])
     index = np.zeros((n, k), dtype=np.int64)
     sign = np.zeros((n, k))
+    thr = np.zeros((n, k))
     nterm = np.zeros(n, dtype=np.int64)
-    thresholds = []
+    memory_thresholds = []
     for i, e in enumerate(edges):
         nterm[i] = len(e.conditions)
         for j, c in enumerate(e.conditions):
             index[i, j] = c.signal
             sign[i, j] = c.sign
-            thresholds.append((i, j, c.threshold))
-    return index, sign, nterm, thresholds
+            if c.reads_memory:
+                memory_thresholds.append((i, j, c.threshold))
+            else:
+                thr[i, j] = c.threshold(p, q, d)
+    return index, sign, thr, nterm, memory_thresholds
 
 
 class Simulation:
@@ -164,7 +169,8 @@ class Simulation:
         self._sig = np.zeros(16)
         self._aux = np.zeros(16)
         self._atol = options.atol * _ATOL_SCALE
-        # by discrete state: its enabled edges and their guards' structure (both depend on it alone)
+        # by discrete state: its enabled edges and their guards' arrays (both depend on it alone, but
+        # for the thresholds that read the event memory)
         self._guard_plans: dict[bytes, tuple] = {}
         # the enabled edges of the settled location and their guards' arrays, for the next stretch
         self._candidates: list[tuple[int, Edge]] = []
@@ -222,11 +228,13 @@ class Simulation:
         plan = self._guard_plans.get(key)
         if plan is None:
             candidates = self.automaton.enabled_candidates(self.d)
-            plan = self._guard_plans[key] = (candidates, _guard_structure([e for _, e in candidates]))
-        candidates, (index, sign, nterm, thresholds) = plan
-        thr = np.zeros(index.shape)
-        for i, j, threshold in thresholds:
-            thr[i, j] = threshold(self.p, self.q, self.d)
+            plan = self._guard_plans[key] = (candidates,
+                                             _guard_structure([e for _, e in candidates], self.p, self.q, self.d))
+        candidates, (index, sign, thr, nterm, memory_thresholds) = plan
+        if memory_thresholds:
+            thr = thr.copy()
+            for i, j, threshold in memory_thresholds:
+                thr[i, j] = threshold(self.p, self.q, self.d)
         return candidates, (index, sign, thr, nterm)
 
     def _settle(self) -> None:

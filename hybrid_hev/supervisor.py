@@ -55,9 +55,9 @@ fast_enough_if_in_gear = Condition(
     "couple_speed (in gear)")
 leaves_lock_band = Condition(
     S_ABS_SLIP, ">", lambda p, q, d: p.clutch_actuation_lock_slip_rad_s if q[Q_SLIP_SIGN] == 0.0 else math.inf,
-    "lock_slip (crossing not armed)")
+    "lock_slip (crossing not armed)", reads_memory=True)
 sync_timed_out = Condition(S_TIME, ">", lambda p, q, d: q[Q_PENDING_SINCE] + p.clutch_actuation_sync_timeout_s,
-                           "engagement pending + sync_timeout")
+                           "engagement pending + sync_timeout", reads_memory=True)
 # a deadband keeps integration error near zero slip from reading as a reversal
 slip_reversed = Condition(S_SLIP_DIRECTED, "<", lambda p, q, d: -SLIP_DEADBAND_RAD_S, "-slip deadband")
 # a slipping clutch locks only with the torque to stay locked a hysteresis below T_fmax; a locked one
@@ -70,9 +70,9 @@ def _lock_hysteresis_nm(p, q, d) -> float:
 lock_holds = Condition(S_LOCK_MARGIN, ">", _lock_hysteresis_nm, "lock_hysteresis x T_fmax")
 lock_short = Condition(S_LOCK_MARGIN, "<", _lock_hysteresis_nm, "lock_hysteresis x T_fmax")
 reversed_just_now = Condition(S_TIME, "<", lambda p, q, d: q[Q_SLIP_REVERSED_AT] + STICTION_WINDOW_S,
-                              "last slip reversal + stiction window")
+                              "last slip reversal + stiction window", reads_memory=True)
 lock_exceeded = Condition(S_LOCK_MARGIN, "<", lambda p, q, d: 0.0, "0")
-shift_done = Condition(S_TIME, ">", lambda p, q, d: q[Q_SHIFT_END], "shift end")
+shift_done = Condition(S_TIME, ">", lambda p, q, d: q[Q_SHIFT_END], "shift end", reads_memory=True)
 
 
 def _shifting(d) -> bool:

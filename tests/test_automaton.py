@@ -150,3 +150,19 @@ def test_above_the_decouple_speed_the_plain_lock_up_fires_where_a_slip_would_sti
             checked += 1
             assert _holds(plain.conditions, params, q, d, sig)
     assert checked > 0
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_thresholds_that_do_not_say_they_read_the_event_memory_do_not(strategy):
+    """The simulator resolves a threshold without ``reads_memory`` once per discrete state: its value
+    must not change with q. Each one is evaluated with q zero and with q random, in every gear."""
+    p = model_parameters(load_vehicle(), strategy)
+    rng = np.random.default_rng(7)
+    conditions = {id(c): c for e in build_automaton(strategy).edges for c in e.conditions}.values()
+    for c in conditions:
+        for gear in range(6):
+            d = np.zeros(N_DISCRETE, dtype=np.int64)
+            d[D_GEAR] = gear
+            values = [c.threshold(p, q, d) for q in (np.zeros(N_MEMORY), *rng.uniform(-10, 10, (3, N_MEMORY)))]
+            # those that say they read it do (the probe tells them apart)
+            assert (len(set(values)) > 1) == c.reads_memory, c.text
