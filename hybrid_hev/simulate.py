@@ -162,7 +162,9 @@ class Simulation:
         # one transition a second (FTP-75 has about one every 2.5 s)
         samples = int((self.t_end - self.t) / options.output_step_s) + 1
         self._rows = TraceRows(N_STATE, N_DISCRETE, N_MEMORY, expected_rows=samples + 2 * int(self.t_end - self.t))
-        self._guard_texts: dict[int, str] = {}
+        self._edge_plans: dict[int, tuple] = {}  # by edge index: see _edge_plan
+        self._location_names: dict[bytes, tuple[str, str, str]] = {}  # by discrete state: for time_in
+        self._time_in_parts = (self.time_in["mode"], self.time_in["clutch"], self.time_in["gear"])
         self._out_next = self.t
         self._h = 1e-3
         self._dxdt = np.zeros(N_STATE)
@@ -215,10 +217,14 @@ class Simulation:
     def _account_time(self) -> None:
         dt = self.t - self._t_mark
         if dt > 0.0:
-            mode = self.automaton.modes_by_number[int(self.d[D_MODE])].name
-            self.time_in["mode"][mode] += dt
-            self.time_in["clutch"][("open", "slipping", "locked")[int(self.d[D_CLUTCH])]] += dt
-            self.time_in["gear"][str(int(self.d[D_GEAR]))] += dt
+            key = self.d.tobytes()
+            names = self._location_names.get(key)
+            if names is None:
+                names = self._location_names[key] = (self.automaton.modes_by_number[int(self.d[D_MODE])].name,
+                                                     ("open", "slipping", "locked")[int(self.d[D_CLUTCH])],
+                                                     str(int(self.d[D_GEAR])))
+            for time_in, name in zip(self._time_in_parts, names):
+                time_in[name] += dt
         self._t_mark = self.t
 
     def _location_guards(self):
@@ -259,23 +265,21 @@ class Simulation:
     def _fire(self, index: int, edge: Edge) -> None:
         self._account_time()
         before = self.x.copy()
-        d_before = self.d.copy()
         self._record_row()
-        source = edge.source  # it was enabled here
-        self._set_location(edge)
+        plan = self._edge_plans.get(index)
+        if plan is None:
+            plan = self._edge_plans[index] = self._edge_plan(edge)
+        assignments, kind, guard_text = plan
+        for slot, value in assignments:
+            self.d[slot] = value
         self._pending_loss = {}
         self._pending_points = []
         if edge.reset is not None:
             edge.reset(self)
-        kind = {"gearbox": "gear", "em_sync": "em_sync"}.get(edge.component, "")
-        if edge.component == "powertrain":
-            kind = "clutch" if d_before[D_MODE] == self.d[D_MODE] else "mode"
         energy = sum(self._pending_loss.values())
         energy_kind = ",".join(self._pending_loss)
-        if index not in self._guard_texts:
-            self._guard_texts[index] = edge.guard_text(self.p)
-        self.log.append(Event(self.t, kind, source, edge.target, edge.label, self._guard_texts[index], self.x.copy(),
-                              before, energy, energy_kind))
+        self.log.append(Event(self.t, kind, edge.source, edge.target, edge.label, guard_text, self.x.copy(), before,
+                              energy, energy_kind))
         for point in self._pending_points:
             self.log.append(point)
         self.edge_counts[index] += 1
@@ -298,15 +302,21 @@ class Simulation:
         return (f"{self.automaton.location_of('powertrain', self.d)}, v = {v:.3f} m/s, w_in = {self.x[X_W_IN]:.3f} rad/s, "
                 f"w_ICE = {self.x[X_W_E]:.3f} rad/s, SOC = {self.x[X_SOC]:.4f}")
 
-    def _set_location(self, edge: Edge) -> None:
+    def _edge_plan(self, edge: Edge) -> tuple[tuple[tuple[int, int], ...], str, str]:
+        """What firing ``edge`` does to the discrete state, as (slot, value) pairs, the kind of its
+        event and its guard's text."""
         if edge.component == "powertrain":
-            mode_name, clutch = edge.target.rsplit("/", 1)
-            self.d[D_MODE] = self.automaton.modes[mode_name].number
-            self.d[D_CLUTCH] = ("open", "slipping", "locked").index(clutch)
+            (source_mode, _), (mode, clutch) = edge.source.rsplit("/", 1), edge.target.rsplit("/", 1)
+            assignments = ((D_MODE, self.automaton.modes[mode].number),
+                           (D_CLUTCH, ("open", "slipping", "locked").index(clutch)))
+            kind = "clutch" if mode == source_mode else "mode"
         elif edge.component == "gearbox":
-            self.d[D_GEAR] = 0 if edge.target == "neutral" else int(edge.target.split()[1])
+            assignments = ((D_GEAR, 0 if edge.target == "neutral" else int(edge.target.split()[1])),)
+            kind = "gear"
         else:
-            self.d[D_EM_SYNC] = 1 if edge.target == "engaged" else 0
+            assignments = ((D_EM_SYNC, 1 if edge.target == "engaged" else 0),)
+            kind = "em_sync"
+        return assignments, kind, edge.guard_text(self.p)
 
     def _record_row(self) -> None:
         self._rows.append(self.t, self.x, self.d, self.q)
