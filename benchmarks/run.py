@@ -53,11 +53,13 @@ TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)  # the last is the accuracy referenc
 
 
 class Timings(list):
-    """Wall times [s] of repeated runs, with the process CPU time [s] of each in ``cpu``."""
+    """Wall times [s] of repeated runs, with the process CPU time [s] of each in ``cpu`` and, for runs
+    of ``simulate``, the share of each inside the compiled integrator in ``compiled``."""
 
     def __init__(self):
         super().__init__()
         self.cpu: list[float] = []
+        self.compiled: list[float] = []
 
 
 def _summary(times: Timings) -> dict:
@@ -74,6 +76,8 @@ def _timed(repeats: int, function, *args, **kwargs) -> tuple[Timings, object]:
         value = function(*args, **kwargs)
         times.append(time.perf_counter() - t0)
         times.cpu.append(time.process_time() - c0)
+        if isinstance(value, hh.Result):
+            times.compiled.append(value.solver["integrator_s"] / value.wall_time_s)
     return times, value
 
 
@@ -183,7 +187,7 @@ def bench_cycles(names: list[str], repeats: int, reference: bool) -> list[dict]:
                "rejected": result.solver["rejected"], "rhs_evaluations": result.solver["evaluations"],
                "jacobians": result.solver["jacobians"], "events": len(result.events),
                "rhs_by_purpose": _rhs_by_purpose(result.solver),
-               "integrator_share": result.solver["integrator_s"] / result.wall_time_s}
+               "integrator_share": statistics.median(times.compiled)}
         if reference:
             ref_times, ref = _timed(1, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam,
                                     backend="reference")
