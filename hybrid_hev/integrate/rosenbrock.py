@@ -141,6 +141,17 @@ def _newton_matrix(jac, h, w):
         w[i, i] += 1.0
 
 
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _dense_dynamic(t0, h, y0, k1, k2, n_dyn, t, out):
+    """The W-method's continuous extension of the step [t0, t0 + h] at t, for the dynamic states
+    (what the flow reads: the guard checks and the event search need no more)."""
+    s = (t - t0) / h
+    a = s * (1.0 - s) / (1.0 - 2.0 * _D)
+    b = s * (s - 2.0 * _D) / (1.0 - 2.0 * _D)
+    for i in range(n_dyn):
+        out[i] = y0[i] + h * (a * k1[i] + b * k2[i])
+
+
 @nb.njit(cache=True, error_model="numpy")
 def dense(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t, out):
     """Continuous extension of the step [t0, t0 + h] at t (second order).
@@ -149,11 +160,8 @@ def dense(t0, h, y0, k1, k2, f0, f_mid, n_dyn, t, out):
     linearly through its values at the start and the midpoint, which reproduces the step's midpoint
     rule at its end.
     """
+    _dense_dynamic(t0, h, y0, k1, k2, n_dyn, t, out)
     s = (t - t0) / h
-    a = s * (1.0 - s) / (1.0 - 2.0 * _D)
-    b = s * (s - 2.0 * _D) / (1.0 - 2.0 * _D)
-    for i in range(n_dyn):
-        out[i] = y0[i] + h * (a * k1[i] + b * k2[i])
     for i in range(n_dyn, y0.shape[0]):
         out[i] = y0[i] + h * (s * f0[i] + s * s * (f_mid[i] - f0[i]))
 
@@ -194,7 +202,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     k2 = np.empty(n_dyn)
     y = x0.copy()  # the stage's state: the flow reads its dynamic states only
     y1 = np.empty(n)
-    xs = np.empty(n)
+    xs = x0.copy()  # a point of the dense output: the guard checks fill its dynamic states only
     scratch = np.empty(n)
     rhs = np.empty(n_dyn)
     jac = np.empty((n_dyn, n_dyn))
@@ -335,7 +343,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             _copy(g_now, g_ta)  # the guards at ta stay for a search; g_now takes those at tj
             if j < n_sub:
                 tj = t + (t_new - t) * j / n_sub
-                dense(t, h, x, k1, k2, f0, f1, n_dyn, tj, xs)
+                _dense_dynamic(t, h, x, k1, k2, n_dyn, tj, xs)
                 model(tj, xs, d, q, p, data, scratch, sig, aux)
                 evals += 1
                 guard_values(sig, g_index, g_sign, g_thr, g_nterm, g_now)
@@ -372,7 +380,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                 if searches + _bisections(width, event_tol) < budget and math.isfinite(fa) and math.isfinite(fb):
                     tm = tb - fb * width / (fb - fa)
                 tm = min(max(tm, ta + 0.5 * event_tol), tb - 0.5 * event_tol)
-                dense(t, h, x, k1, k2, f0, f1, n_dyn, tm, xs)
+                _dense_dynamic(t, h, x, k1, k2, n_dyn, tm, xs)
                 model(tm, xs, d, q, p, data, scratch, sig, aux)
                 evals += 1
                 searches += 1
