@@ -262,7 +262,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         if jac_age >= jac_every or jac_wanted:
             for j in range(n_dyn):
                 delta = 1.49e-8 * max(abs(x[j]), atol[j] / rtol if rtol > 0.0 else 1.0)
-                for i in range(n):
+                for i in range(n_dyn):
                     y[i] = x[i]
                 y[j] += delta
                 model(t, y, d, q, p, data, scratch, sig, aux)
