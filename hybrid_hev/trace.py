@@ -121,7 +121,7 @@ class Trace:
         if np.any(np.diff(t) < 0.0):  # the simulator records in time order; others may not
             order = np.argsort(t, kind="stable")
             t, x, d, q = t[order], x[order], d[order], q[order]
-        self._rows = (t, x, d, q, params, cycle_data)  # for the auxiliary outputs
+        self._aux_inputs = (t, x, d, q, params, cycle_data)  # what the auxiliary outputs are computed from
         p = params[0]
         cols: dict[str, np.ndarray | None] = {"t_s": t}
         for i, name in enumerate(STATE_NAMES):
@@ -154,7 +154,7 @@ class Trace:
         except KeyError:
             raise KeyError(f"no trace column '{name}'; columns: {', '.join(self._cols)}") from None
         if column is None:  # an auxiliary output, not computed yet: compute them all
-            aux = _auxiliary(*self._rows)
+            aux = _auxiliary(*self._aux_inputs)
             self._cols.update((n, aux[:, i]) for i, n in enumerate(AUX_NAMES))
             column = self._cols[name]
         return column
