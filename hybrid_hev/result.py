@@ -95,8 +95,8 @@ class Result:
     def from_simulation(cls, sim) -> "Result":
         p, x = sim.p, sim.x
         t, xs, ds, qs = sim.rows()
-        trace = Trace(t, xs, ds, qs, sim.p_record, sim.cycle_data, {m.number: m.name for m in sim.automaton.modes.values()},
-                      sim.options.output_step_s)
+        mode_names = {m.number: m.name for m in sim.automaton.modes.values()}
+        trace = Trace(t, xs, ds, qs, sim.p_record, sim.cycle_data, mode_names, sim.options.output_step_s)
         duration = sim.t_end - float(sim.cycle.time_s[0])
         distance_km = x[X_DISTANCE] / 1000.0
         fuel_l = x[X_FUEL] / sim.vehicle.engine.fuel_density_kg_per_m3 * 1000.0
