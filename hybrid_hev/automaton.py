@@ -187,6 +187,16 @@ class Automaton:
             return gearbox_location(int(d[D_GEAR]))
         return em_sync_location(int(d[D_EM_SYNC]))
 
+    def assignment(self, component: str, location: str) -> tuple[tuple[int, int], ...]:
+        """The (slot, value) pairs of the discrete state that put ``component`` in ``location``: the
+        inverse of :meth:`location_of`."""
+        if component == "powertrain":
+            mode, clutch = location.rsplit("/", 1)
+            return (D_MODE, self.modes[mode].number), (D_CLUTCH, CLUTCH_NAMES.index(clutch))
+        if component == "gearbox":
+            return ((D_GEAR, 0 if location == "neutral" else int(location.split()[1])),)
+        return ((D_EM_SYNC, 1 if location == "engaged" else 0),)
+
     def enabled_candidates(self, d: np.ndarray) -> list[tuple[int, Edge]]:
         """Edges whose source is the current location and whose precondition holds, by priority."""
         out: list[tuple[int, Edge]] = []

@@ -21,7 +21,7 @@ from .drive_cycle import DriveCycle
 from .events import Event, EventLog
 from .integrate import powertrain, rosenbrock
 from .integrate.reference import OUTPUT_ROWS as REFERENCE_OUTPUT_ROWS, advance_reference
-from .layout import (CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, MODE_STANDSTILL,
+from .layout import (CLUTCH_NAMES, CLUTCH_OPEN, D_CLUTCH, D_GEAR, D_HELD, D_ICE_ON, D_MODE, MODE_STANDSTILL,
                      N_DISCRETE, N_DYNAMIC, N_MEMORY, N_STATE, SIGNAL_NAMES, X_FILM, X_I_EM, X_LAMBDA_DELAY,
                      X_LAMBDA_SENSOR, X_P_IM, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W,
                      X_Z_DRIVER, X_Z_ENGINE, X_Z_LAMBDA)
@@ -221,7 +221,7 @@ class Simulation:
             names = self._location_names.get(key)
             if names is None:
                 names = self._location_names[key] = (self.automaton.modes_by_number[int(self.d[D_MODE])].name,
-                                                     ("open", "slipping", "locked")[int(self.d[D_CLUTCH])],
+                                                     CLUTCH_NAMES[int(self.d[D_CLUTCH])],
                                                      str(int(self.d[D_GEAR])))
             for time_in, name in zip(self._time_in_parts, names):
                 time_in[name] += dt
@@ -305,17 +305,12 @@ class Simulation:
     def _edge_plan(self, edge: Edge) -> tuple[tuple[tuple[int, int], ...], str, str]:
         """What firing ``edge`` does to the discrete state, as (slot, value) pairs, the kind of its
         event and its guard's text."""
-        if edge.component == "powertrain":
-            (source_mode, _), (mode, clutch) = edge.source.rsplit("/", 1), edge.target.rsplit("/", 1)
-            assignments = ((D_MODE, self.automaton.modes[mode].number),
-                           (D_CLUTCH, ("open", "slipping", "locked").index(clutch)))
-            kind = "clutch" if mode == source_mode else "mode"
-        elif edge.component == "gearbox":
-            assignments = ((D_GEAR, 0 if edge.target == "neutral" else int(edge.target.split()[1])),)
-            kind = "gear"
+        assignments = self.automaton.assignment(edge.component, edge.target)
+        if edge.component == "powertrain":  # a mode change, or the clutch's substate within the mode
+            source_mode = self.automaton.assignment(edge.component, edge.source)[0]
+            kind = "clutch" if source_mode == assignments[0] else "mode"
         else:
-            assignments = ((D_EM_SYNC, 1 if edge.target == "engaged" else 0),)
-            kind = "em_sync"
+            kind = {"gearbox": "gear", "em_sync": "em_sync"}[edge.component]
         return assignments, kind, edge.guard_text(self.p)
 
     def _record_row(self) -> None:

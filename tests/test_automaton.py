@@ -166,3 +166,15 @@ def test_thresholds_that_do_not_say_they_read_the_event_memory_do_not(strategy):
             values = [c.threshold(p, q, d) for q in (np.zeros(N_MEMORY), *rng.uniform(-10, 10, (3, N_MEMORY)))]
             # those that say they read it do (the probe tells them apart)
             assert (len(set(values)) > 1) == c.reads_memory, c.text
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_a_locations_assignment_puts_its_component_there(strategy):
+    """Automaton.assignment is the inverse of location_of, for every location of every component."""
+    automaton = build_automaton(strategy)
+    for component in ("powertrain", "gearbox", "em_sync"):
+        for location in automaton.locations(component):
+            d = np.zeros(N_DISCRETE, dtype=np.int64)
+            for slot, value in automaton.assignment(component, location):
+                d[slot] = value
+            assert automaton.location_of(component, d) == location
