@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hybrid_hev.integrate.linalg import lu_factor, lu_refactor, lu_solve
+from hybrid_hev.integrate.linalg import lu_factor, lu_refactor, lu_solve, lu_solve_pair
 
 
 def sparse_matrix(rng, n, density):
@@ -27,6 +27,21 @@ def test_the_solves_agree_with_a_dense_solve(density):
             x = b.copy()
             lu_solve(lu, pattern, x)
             np.testing.assert_allclose(a @ x, b, rtol=0.0, atol=1e-12 * np.abs(b).max() * np.linalg.cond(a))
+
+
+@pytest.mark.parametrize("density", [0.1, 0.4, 1.0])
+def test_a_pair_of_solves_gives_each_solve_bit_for_bit(density):
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        n = int(rng.integers(1, 18))
+        lu, pattern = sparse_matrix(rng, n, density), np.empty((4, n, n + 1), dtype=np.int64)
+        assert lu_factor(lu, pattern)
+        b, c = rng.normal(size=n), rng.normal(size=n) * 10.0 ** rng.integers(-8, 8, size=n)
+        x, y = b.copy(), c.copy()
+        lu_solve(lu, pattern, x)
+        lu_solve(lu, pattern, y)
+        lu_solve_pair(lu, pattern, b, c)
+        assert b.tobytes() == x.tobytes() and c.tobytes() == y.tobytes()
 
 
 def test_the_factors_hold_the_reciprocal_diagonal_and_reproduce_the_permuted_matrix():

@@ -15,7 +15,9 @@ those :func:`lu_factor` gives, bit for bit. Partial pivoting at every step size 
 rows in a third of the integrator's factorizations, each then a fresh one.
 
 U's diagonal is stored as its reciprocals: the back substitution is a chain of dependent operations,
-and a multiplication is a few cycles of it where a division is a dozen or more.
+and a multiplication is a few cycles of it where a division is a dozen or more. For the same reason
+:func:`lu_solve_pair` solves for two right-hand sides at once: their two chains run side by side in
+about the time of one.
 """
 
 import numba as nb
@@ -149,3 +151,37 @@ def lu_solve(lu, pattern, b):
             j = pattern[1, i, c]
             s -= lu[i, j] * b[j]
         b[i] = s * lu[i, i]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def lu_solve_pair(lu, pattern, b, c):
+    """Solve in place for two right-hand sides ``b`` and ``c``, each with the operations of
+    :func:`lu_solve` (so bit for bit its results), interleaved."""
+    n = lu.shape[0]
+    for k in range(n):
+        p = pattern[0, k, n]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+            tmp = c[k]
+            c[k] = c[p]
+            c[p] = tmp
+    for i in range(n):
+        s = b[i]
+        r = c[i]
+        for q in range(1, pattern[0, i, 0] + 1):
+            j = pattern[0, i, q]
+            s -= lu[i, j] * b[j]
+            r -= lu[i, j] * c[j]
+        b[i] = s
+        c[i] = r
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        r = c[i]
+        for q in range(1, pattern[1, i, 0] + 1):
+            j = pattern[1, i, q]
+            s -= lu[i, j] * b[j]
+            r -= lu[i, j] * c[j]
+        b[i] = s * lu[i, i]
+        c[i] = r * lu[i, i]

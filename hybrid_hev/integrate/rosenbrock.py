@@ -10,9 +10,12 @@ flow inside the step, which a new J does not mend), at every call, and every ``j
 unless it still predicts the change of the flow over the last step (:func:`jacobian_still_fits`).
 W is factored afresh for each J and refactored along that factorization's pattern when only h
 changes (:func:`linalg.lu_refactor`). The formula is a W-method: its order does not depend on J
-being exact. Remaining states are quadratures (integrals of power, which the flow does not read):
-each step advances them by the midpoint rule, with the flow at its second stage, outside error
-control.
+being exact. The error estimate's solve carries the first stage of a next step of the same size
+along (:func:`linalg.lu_solve_pair`: the solves are chains of dependent operations, and two run side
+by side in about the time of one); a next step that keeps the size, W and dfdt, as most do, takes
+it as its own, bit for bit what it would have solved. Remaining states are quadratures (integrals
+of power, which the flow does not read): each step advances them by the midpoint rule, with the flow
+at its second stage, outside error control.
 
 ``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)``. It is
 inlined into a compiled caller, so that a caller naming the flow as a global (``powertrain.advance``)
@@ -39,7 +42,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .linalg import lu_factor, lu_refactor, lu_solve
+from .linalg import lu_factor, lu_refactor, lu_solve, lu_solve_pair
 
 STATUS_STOP = 0       # reached t_stop
 STATUS_EVENT = 1      # a guard fired
@@ -205,6 +208,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     xs = x0.copy()  # a point of the dense output: the guard checks fill its dynamic states only
     scratch = np.empty(n)
     rhs = np.empty(n_dyn)
+    k1_next = np.empty(n_dyn)  # the next step's first stage, solved with this step's error estimate
+    k1_next_h = -1.0  # ... for a next step of this size, with the present W and dfdt (-1: none)
     jac = np.empty((n_dyn, n_dyn))
     dfdt = np.empty(n_dyn)
     w = np.empty((n_dyn, n_dyn))
@@ -277,6 +282,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             jac_age = 0
             jac_wanted = False
             h_lu = -1.0
+            k1_next_h = -1.0
             pattern_fits = False
         if h != h_lu:
             _newton_matrix(jac, h, w)
@@ -291,11 +297,13 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                 pattern_fits = True
             h_lu = h
         # --- stage 1 (the dynamic states; the quadratures take the midpoint rule after stage 2)
-        for i in range(n_dyn):
-            rhs[i] = f0[i] + h * _D * dfdt[i]
-        lu_solve(w, pattern, rhs)
-        for i in range(n_dyn):
-            k1[i] = rhs[i]
+        if h == k1_next_h:  # solved already, with the last step's error estimate
+            _copy(k1_next, k1)
+        else:
+            for i in range(n_dyn):
+                rhs[i] = f0[i] + h * _D * dfdt[i]
+            lu_solve(w, pattern, rhs)
+            _copy(rhs, k1)
         # --- stage 2
         for i in range(n_dyn):
             y[i] = x[i] + 0.5 * h * k1[i]
@@ -311,9 +319,13 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         # --- stage 3 (error estimate) at the new point: also the next step's first evaluation
         model(t_new, y1, d, q, p, data, f2, sig, aux)
         evals += 2
+        # with it, the first stage of a next step of the same size from the new point: the two
+        # solves take about the time of one, and most steps keep their size
         for i in range(n_dyn):
             rhs[i] = f2[i] - _E32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * _D * dfdt[i]
-        lu_solve(w, pattern, rhs)
+            k1_next[i] = f2[i] + h * _D * dfdt[i]
+        lu_solve_pair(w, pattern, rhs, k1_next)
+        k1_next_h = h
         err = 0.0
         for i in range(n_dyn):
             e_i = h / 6.0 * (k1[i] - 2.0 * k2[i] + rhs[i])
@@ -322,6 +334,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
         err = math.sqrt(err / n_dyn)
         if not (err <= 1.0):
             rejected += 1
+            k1_next_h = -1.0
             h *= 0.2 if not np.isfinite(err) else max(0.2, 0.8 * err ** (-1.0 / 3.0))
             rejected_in_row += 1
             if jac_age > 0 and rejected_in_row >= 2:  # a Jacobian from an earlier point may be the cause
