@@ -128,17 +128,24 @@ def lu_refactor(a, pattern):
     return True
 
 
-@nb.njit(cache=True, error_model="numpy")
-def lu_solve(lu, pattern, b):
-    """Solve in place for the factorization and pattern of :func:`lu_factor`; ``b`` (length n) is
-    overwritten."""
-    n = lu.shape[0]
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _swap_entries(pattern, b):
+    """Apply the factorization's row swaps, in their order, to the right-hand side ``b``."""
+    n = b.shape[0]
     for k in range(n):
         p = pattern[0, k, n]
         if p != k:
             tmp = b[k]
             b[k] = b[p]
             b[p] = tmp
+
+
+@nb.njit(cache=True, error_model="numpy")
+def lu_solve(lu, pattern, b):
+    """Solve in place for the factorization and pattern of :func:`lu_factor`; ``b`` (length n) is
+    overwritten."""
+    n = lu.shape[0]
+    _swap_entries(pattern, b)
     for i in range(n):
         s = b[i]
         for c in range(1, pattern[0, i, 0] + 1):
@@ -158,15 +165,8 @@ def lu_solve_pair(lu, pattern, b, c):
     """Solve in place for two right-hand sides ``b`` and ``c``, each with the operations of
     :func:`lu_solve` (so bit for bit its results), interleaved."""
     n = lu.shape[0]
-    for k in range(n):
-        p = pattern[0, k, n]
-        if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-            tmp = c[k]
-            c[k] = c[p]
-            c[p] = tmp
+    _swap_entries(pattern, b)
+    _swap_entries(pattern, c)
     for i in range(n):
         s = b[i]
         r = c[i]
