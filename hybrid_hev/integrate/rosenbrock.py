@@ -301,9 +301,8 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             _copy(k1_next, k1)
         else:
             for i in range(n_dyn):
-                rhs[i] = f0[i] + h * _D * dfdt[i]
-            lu_solve(w, pattern, rhs)
-            _copy(rhs, k1)
+                k1[i] = f0[i] + h * _D * dfdt[i]
+            lu_solve(w, pattern, k1)
         # --- stage 2
         for i in range(n_dyn):
             y[i] = x[i] + 0.5 * h * k1[i]
