@@ -235,21 +235,42 @@ class VehicleParameters:
     source: str = "bundled:default_vehicle.toml"
 
     def replace(self, **dotted: float) -> "VehicleParameters":
-        """Copy with fields changed by dotted path, e.g. ``replace(**{"battery.initial_soc": 0.4})``."""
-        raw = dataclasses.asdict(self)
-        raw.pop("source")
+        """Copy with fields changed by dotted path, e.g. ``replace(**{"battery.initial_soc": 0.4})``.
+
+        Each new value is checked as the loader checks it, and the copy as a whole as a loaded file
+        is; the sections not named are shared with ``self`` (they are frozen)."""
+        changed = self
         for path, value in dotted.items():
             check_parameter_path(path)
-            node = raw
-            *parents, leaf = path.split(".")
-            for key in parents:
-                node = node[key]
-            node[leaf] = value
-        return _build(raw, self.source)
+            try:
+                changed = _with_value(changed, path.split("."), value, path.rpartition(".")[0])
+            except ParameterError as err:
+                raise ParameterError(f"{self.source}: {err}") from None
+        try:
+            _check_consistency(changed)
+        except ParameterError as err:
+            raise ParameterError(f"{self.source}: {err}") from None
+        return changed
+
+
+def _with_value(section, keys: list[str], value: Any, where: str):
+    """A copy of the frozen ``section`` with the field at the path ``keys`` (a valid parameter path
+    below it) set to ``value``, checked as the loader checks it; ``where`` names the field's section."""
+    f = next(f for f in dataclasses.fields(section) if f.name == keys[0])
+    if len(keys) > 1:
+        value = _with_value(getattr(section, keys[0]), keys[1:], value, where)
+    else:
+        value = _check_value(f"{where}.{f.name}", f, value)
+    return dataclasses.replace(section, **{f.name: value})
 
 
 def parameter_paths() -> list[str]:
     """Every parameter's dotted path, as in the TOML file (``clutch.hybrid.max_torque_nm``, ...)."""
+    return list(_parameter_paths())
+
+
+@functools.cache
+def _parameter_paths() -> tuple[str, ...]:
     def walk(cls, prefix: str) -> list[str]:
         out = []
         for f in dataclasses.fields(cls):
@@ -258,12 +279,12 @@ def parameter_paths() -> list[str]:
             name = f"{prefix}{f.name}"
             out += walk(_SECTIONS[f.type], name + ".") if f.type in _SECTIONS else [name]
         return out
-    return walk(VehicleParameters, "")
+    return tuple(walk(VehicleParameters, ""))
 
 
 def check_parameter_path(path: str) -> str:
     """``path`` if it names a parameter; otherwise a ParameterError naming the closest valid paths."""
-    paths = parameter_paths()
+    paths = _parameter_paths()
     if path in paths:
         return path
     leaf = path.rpartition(".")[2]
