@@ -21,7 +21,7 @@ import numpy as np
 
 from .layout import CLUTCH_NAMES, CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_MODE, SIGNAL_NAMES, SIGNAL_UNITS
 
-__all__ = ["Condition", "Edge", "Mode", "Rule", "Automaton", "COMPONENTS", "dominated_edges"]
+__all__ = ["Condition", "Edge", "Mode", "Rule", "Automaton", "GuardArrays", "COMPONENTS", "dominated_edges"]
 
 COMPONENTS = ("powertrain", "gearbox", "em_sync")
 
@@ -175,6 +175,7 @@ class Automaton:
         self._by_source: dict[tuple[str, str], list[tuple[int, Edge]]] = {}
         for i, e in enumerate(self.edges):
             self._by_source.setdefault((e.component, e.source), []).append((i, e))
+        self._guards_by_state: dict[bytes, GuardArrays] = {}
         self.graph = self._graph()
 
     def locations(self, component: str) -> list[str]:
@@ -207,6 +208,15 @@ class Automaton:
                     out.append((i, e))
         return out
 
+    def guards(self, d: np.ndarray) -> "GuardArrays":
+        """The edges enabled in discrete state ``d`` and their guards as the integrator reads them, kept
+        per discrete state (preconditions read ``d`` alone)."""
+        key = d.tobytes()
+        arrays = self._guards_by_state.get(key)
+        if arrays is None:
+            arrays = self._guards_by_state[key] = GuardArrays(self.enabled_candidates(d))
+        return arrays
+
     def _graph(self) -> nx.MultiDiGraph:
         g = nx.MultiDiGraph(strategy=self.strategy)
         for m in self.modes.values():
@@ -222,6 +232,27 @@ class Automaton:
             g.add_edge((e.component, e.source), (e.component, e.target), key=i, label=e.label,
                        priority=e.priority, guard=e.guard_text())
         return g
+
+
+class GuardArrays:
+    """The guards of ``candidates`` (``(edge index, edge)`` by priority) as arrays: per edge and term the
+    signal's index and the sign, per edge the number of terms, and ``terms``, each term's (edge, term,
+    condition), from which a simulation resolves the thresholds."""
+
+    def __init__(self, candidates: list[tuple[int, Edge]]):
+        self.candidates = candidates
+        n = len(candidates)
+        k = max([len(e.conditions) for _, e in candidates] + [1])
+        self.index = np.zeros((n, k), dtype=np.int64)
+        self.sign = np.zeros((n, k))
+        self.nterm = np.zeros(n, dtype=np.int64)
+        self.terms = []
+        for i, (_, e) in enumerate(candidates):
+            self.nterm[i] = len(e.conditions)
+            for j, c in enumerate(e.conditions):
+                self.index[i, j] = c.signal
+                self.sign[i, j] = c.sign
+                self.terms.append((i, j, c))
 
 
 def rule_table_markdown(automaton: Automaton, params=None) -> str:

@@ -110,9 +110,11 @@ class Result:
         edge_counts = {edges[i].name: n for i, n in sorted(sim.edge_counts.items())}
         losses = dict(sim.losses)
 
+        t_s, w_e, w_in = trace["t_s"], trace["w_e_rad_s"], trace["w_in_rad_s"]
+
         def peak_slip_between(t0: float, t1: float) -> float:
-            mask = (trace["t_s"] > t0) & (trace["t_s"] < t1)
-            slip = trace["w_e_rad_s"][mask] - trace["w_in_rad_s"][mask]
+            rows = slice(np.searchsorted(t_s, t0, side="right"), np.searchsorted(t_s, t1, side="left"))
+            slip = w_e[rows] - w_in[rows]  # the rows strictly between t0 and t1 (the trace is in time order)
             return float(np.abs(slip).max()) if slip.size else 0.0
 
         couplings = sim.log.couplings(peak_slip_between)

@@ -88,29 +88,6 @@ _ATOL_SCALE[[X_LAMBDA_DELAY, X_LAMBDA_SENSOR]] = 1.0
 _ATOL_SCALE[X_Z_LAMBDA] = 0.1
 
 
-def _guard_structure(edges: list[Edge], p, q: np.ndarray, d: np.ndarray):
-    """The integrator's arrays of the guards of ``edges`` in discrete state ``d``: (signal index, sign,
-    threshold, number of terms) per edge and term, the thresholds that read the event memory left
-    at zero, and (edge, term, threshold function) of each of those."""
-    n = len(edges)
-    k = max([len(e.conditions) for e in edges] + [1])
-    index = np.zeros((n, k), dtype=np.int64)
-    sign = np.zeros((n, k))
-    thr = np.zeros((n, k))
-    nterm = np.zeros(n, dtype=np.int64)
-    memory_thresholds = []
-    for i, e in enumerate(edges):
-        nterm[i] = len(e.conditions)
-        for j, c in enumerate(e.conditions):
-            index[i, j] = c.signal
-            sign[i, j] = c.sign
-            if c.reads_memory:
-                memory_thresholds.append((i, j, c.threshold))
-            else:
-                thr[i, j] = c.threshold(p, q, d)
-    return index, sign, thr, nterm, memory_thresholds
-
-
 class Simulation:
     """One run: state, discrete state, event memory, the event log and the sampled trace.
 
@@ -171,8 +148,8 @@ class Simulation:
         self._sig = np.zeros(16)
         self._aux = np.zeros(16)
         self._atol = options.atol * _ATOL_SCALE
-        # by discrete state: its enabled edges and their guards' arrays (both depend on it alone, but
-        # for the thresholds that read the event memory)
+        # by discrete state: its guards' arrays (the automaton's), the thresholds resolved from the
+        # parameters, and the terms whose thresholds read the event memory
         self._guard_plans: dict[bytes, tuple] = {}
         # the enabled edges of the settled location and their guards' arrays, for the next stretch
         self._candidates: list[tuple[int, Edge]] = []
@@ -233,15 +210,21 @@ class Simulation:
         key = self.d.tobytes()
         plan = self._guard_plans.get(key)
         if plan is None:
-            candidates = self.automaton.enabled_candidates(self.d)
-            plan = self._guard_plans[key] = (candidates,
-                                             _guard_structure([e for _, e in candidates], self.p, self.q, self.d))
-        candidates, (index, sign, thr, nterm, memory_thresholds) = plan
-        if memory_thresholds:
+            guards = self.automaton.guards(self.d)
+            thr = np.zeros(guards.sign.shape)
+            memory_terms = []
+            for i, j, c in guards.terms:
+                if c.reads_memory:
+                    memory_terms.append((i, j, c.threshold))
+                else:
+                    thr[i, j] = c.threshold(self.p, self.q, self.d)
+            plan = self._guard_plans[key] = (guards, thr, memory_terms)
+        guards, thr, memory_terms = plan
+        if memory_terms:
             thr = thr.copy()
-            for i, j, threshold in memory_thresholds:
+            for i, j, threshold in memory_terms:
                 thr[i, j] = threshold(self.p, self.q, self.d)
-        return candidates, (index, sign, thr, nterm)
+        return guards.candidates, (guards.index, guards.sign, thr, guards.nterm)
 
     def _settle(self) -> None:
         """Fire every edge enabled at the current instant, by priority, until none is; keep the
