@@ -274,6 +274,7 @@ def test_replace_changes_only_the_named_field(vehicle):
     assert vehicle.vehicle.mass_kg == 1500.0  # the original is untouched (frozen)
     assert v.vehicle.wheel_radius_m == vehicle.vehicle.wheel_radius_m
     assert v.engine == vehicle.engine and v.clutch == vehicle.clutch
+    assert v.engine is vehicle.engine  # sections not named are shared, not copied
     assert v.source == vehicle.source
 
 

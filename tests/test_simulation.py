@@ -560,3 +560,17 @@ def test_the_guards_follow_the_discrete_state_and_memory_when_changed_in_place()
                     edge_sets.add(tuple(i for i, _ in candidates))
                 memory_thresholds += int(not np.array_equal(*thresholds))
     assert len(edge_sets) > 10 and memory_thresholds > 0  # the states and memories above do differ
+
+
+def test_runs_share_the_guards_arrays_but_resolve_their_own_thresholds():
+    """The automaton keeps a discrete state's guard arrays across runs; the thresholds come from each
+    run's parameters."""
+    vehicle = hh.load_vehicle()
+    other = vehicle.replace(**{"supervisor.traction_on_n": vehicle.supervisor.traction_on_n + 50.0})
+    runs = [hh.Simulation(hh.load_cycle("eudc"), v, "hybrid") for v in (vehicle, other)]
+    (c0, (i0, s0, thr0, n0)), (c1, (i1, s1, thr1, n1)) = (sim._location_guards() for sim in runs)
+    assert c0 is c1 and i0 is i1 and s0 is s1 and n0 is n1
+    traction = [(i, j) for i, (_, e) in enumerate(c0) for j, c in enumerate(e.conditions) if c.text == "traction_on"]
+    assert traction  # the car at rest waits for traction
+    for i, j in traction:
+        assert thr1[i, j] - thr0[i, j] == pytest.approx(50.0)
