@@ -30,8 +30,8 @@ from .control.torque_split import split_torque
 from .layout import (A_AIR_FLOW, A_FIRING, A_FUEL_RATE, A_F_BRAKE, A_F_DEMAND, A_I_BAT, A_LAMBDA, A_P_SLIP,
                      A_THROTTLE, A_T_CLUTCH, A_T_DRIVE, A_T_EM, A_T_ICE, A_T_PROP, A_U_EM, A_V_REF, CLUTCH_LOCKED,
                      CLUTCH_SLIPPING, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, D_SHIFT_TARGET,
-                     MODE_BRAKING, MODE_CHARGING, MODE_HYBRID, MODE_ICE, MODE_STANDSTILL_CHARGING, Q_SLIP_SIGN,
-                     STRATEGY_ICE, S_ABS_SLIP, S_DEMAND, S_LOCK_MARGIN, S_REF_SPEED, S_SLIP, S_SLIP_DIRECTED, S_SOC,
+                     MODE_BRAKING, MODE_CHARGING, MODE_HYBRID, MODE_ICE, MODE_STANDSTILL_CHARGING, N_DYNAMIC,
+                     Q_SLIP_SIGN, STRATEGY_ICE, S_ABS_SLIP, S_DEMAND, S_LOCK_MARGIN, S_REF_SPEED, S_SLIP, S_SLIP_DIRECTED, S_SOC,
                      S_SPEED, S_TIME, S_W_E, S_W_IN, X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_E_BAT_LOSS,
                      X_E_BRAKE, X_E_DAMP, X_E_ECH, X_E_EM_LOSS, X_E_GRADE, X_E_ICE, X_E_RESIST, X_E_SLIP, X_FUEL,
                      X_HC_ENGINE_OUT, X_HC_TAILPIPE, X_I_EM, X_NOX_ENGINE_OUT, X_NOX_TAILPIPE, X_PHI_D, X_PHI_P,
@@ -61,7 +61,10 @@ FLARE_RAMP_NM = 20.0      # excess request over which the flare builds up (keeps
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
     """Fill dxdt (state derivative), sig (guard signals) and aux (trace outputs) at time t [s];
-    ``params`` is :func:`hybrid_hev.parameter_record.parameter_record` of the model's parameters."""
+    ``params`` is :func:`hybrid_hev.parameter_record.parameter_record` of the model's parameters. A
+    ``dxdt`` of the dynamic states' length (``N_DYNAMIC``) gets their derivatives alone: the
+    quadratures' (the emissions among them) are left out, as the Jacobian and the guard checks need
+    none."""
     p = params[0]
     mode = d[D_MODE]
     clutch = d[D_CLUTCH]
@@ -300,40 +303,42 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
     else:
         dxdt[X_Z_ENGINE] = 0.0
 
-    # emissions of the firing cylinders (appendix calcemissions), the catalyst converting once lit off
-    co_b = nox_b = hc_b = co_a = nox_a = hc_a = 0.0
-    if share > 0.0:
-        co_b, nox_b, hc_b, co_a, nox_a, hc_a = species_mass_flows(lam, share * (m_ac + m_fc),
-                                                                  t > p.catalyst_light_off_time_s, p.emission_model)
     p_slip = dissipated_power(t_cl, slip) if slipping else 0.0
-    v_moving = 0.0 if held else v
-    dxdt[X_FUEL] = m_fi
-    dxdt[X_DISTANCE] = v
-    dxdt[X_E_SLIP] = p_slip
-    dxdt[X_E_BRAKE] = f_brake * v_moving
-    dxdt[X_E_RESIST] = (f_aero + f_roll) * v
-    dxdt[X_E_GRADE] = f_grade * v
-    if parked:
-        damp = p.gearbox_input_damping_nms_per_rad * w_in * w_in
-    else:
-        damp = (p.propeller_shaft_damping_nms_per_rad * (w_t - i_f * w_f) ** 2
-                + p.drive_shaft_damping_nms_per_rad * (w_f - w_w) ** 2
-                + p.gearbox_output_damping_nms_per_rad * w_t * w_t
-                + p.gearbox_input_damping_nms_per_rad * w_in * w_in
-                + p.final_drive_damping_nms_per_rad * w_f * w_f)
-    if not synced:
-        damp += p.machine_drag_nms_per_rad * w_em * w_em
-    dxdt[X_E_DAMP] = damp
-    dxdt[X_E_EM_LOSS] = p.machine_resistance_ohm * i_em * i_em
-    dxdt[X_E_BAT_LOSS] = p.battery_internal_resistance_ohm * i_bat * i_bat
-    dxdt[X_E_ECH] = u_oc * i_bat
-    dxdt[X_E_ICE] = t_ice * w_e
-    dxdt[X_CO_ENGINE_OUT] = co_b
-    dxdt[X_NOX_ENGINE_OUT] = nox_b
-    dxdt[X_HC_ENGINE_OUT] = hc_b
-    dxdt[X_CO_TAILPIPE] = co_a
-    dxdt[X_NOX_TAILPIPE] = nox_a
-    dxdt[X_HC_TAILPIPE] = hc_a
+    if dxdt.shape[0] > N_DYNAMIC:  # the quadratures, unless the caller asks for the dynamic states only
+        # emissions of the firing cylinders (appendix calcemissions), the catalyst converting once lit off
+        co_b = nox_b = hc_b = co_a = nox_a = hc_a = 0.0
+        if share > 0.0:
+            co_b, nox_b, hc_b, co_a, nox_a, hc_a = species_mass_flows(lam, share * (m_ac + m_fc),
+                                                                      t > p.catalyst_light_off_time_s,
+                                                                      p.emission_model)
+        v_moving = 0.0 if held else v
+        dxdt[X_FUEL] = m_fi
+        dxdt[X_DISTANCE] = v
+        dxdt[X_E_SLIP] = p_slip
+        dxdt[X_E_BRAKE] = f_brake * v_moving
+        dxdt[X_E_RESIST] = (f_aero + f_roll) * v
+        dxdt[X_E_GRADE] = f_grade * v
+        if parked:
+            damp = p.gearbox_input_damping_nms_per_rad * w_in * w_in
+        else:
+            damp = (p.propeller_shaft_damping_nms_per_rad * (w_t - i_f * w_f) ** 2
+                    + p.drive_shaft_damping_nms_per_rad * (w_f - w_w) ** 2
+                    + p.gearbox_output_damping_nms_per_rad * w_t * w_t
+                    + p.gearbox_input_damping_nms_per_rad * w_in * w_in
+                    + p.final_drive_damping_nms_per_rad * w_f * w_f)
+        if not synced:
+            damp += p.machine_drag_nms_per_rad * w_em * w_em
+        dxdt[X_E_DAMP] = damp
+        dxdt[X_E_EM_LOSS] = p.machine_resistance_ohm * i_em * i_em
+        dxdt[X_E_BAT_LOSS] = p.battery_internal_resistance_ohm * i_bat * i_bat
+        dxdt[X_E_ECH] = u_oc * i_bat
+        dxdt[X_E_ICE] = t_ice * w_e
+        dxdt[X_CO_ENGINE_OUT] = co_b
+        dxdt[X_NOX_ENGINE_OUT] = nox_b
+        dxdt[X_HC_ENGINE_OUT] = hc_b
+        dxdt[X_CO_TAILPIPE] = co_a
+        dxdt[X_NOX_TAILPIPE] = nox_a
+        dxdt[X_HC_TAILPIPE] = hc_a
 
     sig[S_TIME] = t
     sig[S_SPEED] = v

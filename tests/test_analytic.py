@@ -60,7 +60,7 @@ def integrate(model, x0, t_stop, p, *, n_dyn, rtol, atol, guards=(), breaks=NO_B
 
 # --- 1. clutch slip to lock-up ------------------------------------------------------------------------
 
-@nb.njit
+@nb.njit(boundscheck=True)  # the integrator asks for the dynamic states alone at times: no write beyond
 def slipping_clutch_model(t, x, d, q, p, data, dxdt, sig, aux):
     """x = (w1, w2, E): engine-side and load-side inertias joined by a slipping clutch; E = slip energy."""
     j1, j2, t1, t2, t_fmax, slip_sign0 = p[0], p[1], p[2], p[3], p[4], p[5]
@@ -68,7 +68,8 @@ def slipping_clutch_model(t, x, d, q, p, data, dxdt, sig, aux):
     t_c = slipping_torque(slip, t_fmax)
     dxdt[0] = (t1 - t_c) / j1
     dxdt[1] = (t_c - t2) / j2
-    dxdt[2] = dissipated_power(t_c, slip)
+    if dxdt.shape[0] > 2:  # the quadrature, when asked for
+        dxdt[2] = dissipated_power(t_c, slip)
     sig[0] = slip * slip_sign0
 
 
@@ -424,11 +425,12 @@ def test_the_first_positive_guard_is_the_first_listed_among_the_positive_ones():
 
 # --- 5. breakpoints -----------------------------------------------------------------------------------
 
-@nb.njit
+@nb.njit(boundscheck=True)
 def piecewise_rate_model(t, x, d, q, p, data, dxdt, sig, aux):
     """x' = p0 before t = p2 and p1 from then on; y = integral of x (a quadrature); signal 0 = t."""
     dxdt[0] = p[0] if t < p[2] else p[1]
-    dxdt[1] = x[0]
+    if dxdt.shape[0] > 1:  # y, when asked for (it is a quadrature with n_dyn = 1)
+        dxdt[1] = x[0]
     sig[0] = t
 
 

@@ -17,9 +17,11 @@ it as its own, bit for bit what it would have solved. Remaining states are quadr
 of power, which the flow does not read): each step advances them by the midpoint rule, with the flow
 at its second stage, outside error control.
 
-``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)``. It is
-inlined into a compiled caller, so that a caller naming the flow as a global (``powertrain.advance``)
-can be cached on disk. A guard is a conjunction of terms ``sign * (sig[index] - threshold)``; its value
+``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)`` that
+writes as many derivatives as ``dxdt`` holds. Where only the dynamic states' are read (the Jacobian's
+columns, the guard checks inside a step, the event search), ``dxdt`` holds ``n_dyn``, and the flow need
+not compute its quadratures. It is inlined into a compiled caller, so that a caller naming the flow as
+a global (``powertrain.advance``) can be cached on disk. A guard is a conjunction of terms ``sign * (sig[index] - threshold)``; its value
 is their minimum and its edge fires when it becomes positive. Guarantees:
 
 - every step ends exactly at the next breakpoint (a kink of the flow), so no kink is stepped over;
@@ -200,13 +202,13 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     f0 = np.empty(n)
     f1 = np.empty(n)
     f2 = np.empty(n)
-    ft = np.empty(n)
+    ft = np.empty(n_dyn)  # the flow's dynamic part, for the Jacobian's time derivative
     k1 = np.empty(n_dyn)
     k2 = np.empty(n_dyn)
     y = x0.copy()  # the stage's state: the flow reads its dynamic states only
     y1 = np.empty(n)
     xs = x0.copy()  # a point of the dense output: the guard checks fill its dynamic states only
-    scratch = np.empty(n)
+    scratch = np.empty(n_dyn)  # ... at a Jacobian column, a guard check or a search point
     rhs = np.empty(n_dyn)
     k1_next = np.empty(n_dyn)  # the next step's first stage, solved with this step's error estimate
     k1_next_h = -1.0  # ... for a next step of this size, with the present W and dfdt (-1: none)
