@@ -2,12 +2,13 @@
 speed and accuracy against the tolerance, FASTSim 3 on the same cycles, scaling with the cycle
 length, and throughput on 1 and 2 processes.
 
-Usage: python benchmarks/run.py [--cycles NAME ...] [--repeats 5] [--no-reference] [--no-fastsim]
+Usage: python benchmarks/run.py [--cycles NAME ...] [--repeats 7] [--no-reference] [--no-fastsim]
                                 [--no-compile] [--no-tolerance] [--no-scaling]
                                 [--output benchmarks/results.json]
 
 Prints one table per part and writes every figure to ``--output`` (JSON). Warm figures are the
-minimum and median of ``--repeats`` runs after a run that loads or compiles the code; the hybrid's
+minimum and median of ``--repeats`` runs after a run that loads or compiles the code (the whole
+cycles' repeats in rounds over the cases); the hybrid's
 lambda is calibrated once per cycle beforehand, outside the timing, and the reference path runs
 once per case with the same lambda. Speed is compared only as ratios measured in this same process
 run: on a shared machine absolute times drift with the load (reported as the load average).
@@ -72,13 +73,19 @@ def _timed(repeats: int, function, *args, **kwargs) -> tuple[Timings, object]:
     wall time grows, the CPU time of this single-threaded work much less."""
     times, value = Timings(), None
     for _ in range(repeats):
-        c0, t0 = time.process_time(), time.perf_counter()
-        value = function(*args, **kwargs)
-        times.append(time.perf_counter() - t0)
-        times.cpu.append(time.process_time() - c0)
-        if isinstance(value, hh.Result):
-            times.compiled.append(value.solver["integrator_s"] / value.wall_time_s)
+        value = _time_call(times, function, *args, **kwargs)
     return times, value
+
+
+def _time_call(times: Timings, function, *args, **kwargs):
+    """``function(*args, **kwargs)``, its wall and CPU time appended to ``times``."""
+    c0, t0 = time.process_time(), time.perf_counter()
+    value = function(*args, **kwargs)
+    times.append(time.perf_counter() - t0)
+    times.cpu.append(time.process_time() - c0)
+    if isinstance(value, hh.Result):
+        times.compiled.append(value.solver["integrator_s"] / value.wall_time_s)
+    return value
 
 
 def machine() -> dict:
@@ -180,9 +187,18 @@ def _run_row(name: str, cycle, strategy: str, times: Timings, result) -> dict:
 
 
 def bench_cycles(names: list[str], repeats: int, reference: bool) -> list[dict]:
+    """Every case on the fast path, its repeats in rounds of one run of each case after a first run of
+    each (not timed): a spell of load on the machine then touches one repeat of many cases, not many
+    repeats of one. The reference path after them, once per case."""
+    cases = list(_cases(names))
+    timings = [Timings() for _ in cases]
+    for name, cycle, vehicle, strategy, lam in cases:
+        hh.simulate(cycle, vehicle, strategy, ecms_lambda=lam)
+    for _ in range(repeats):
+        results = [_time_call(times, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam)
+                   for times, (name, cycle, vehicle, strategy, lam) in zip(timings, cases)]
     rows = []
-    for name, cycle, vehicle, strategy, lam in _cases(names):
-        times, result = _timed(repeats, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam)
+    for times, result, (name, cycle, vehicle, strategy, lam) in zip(timings, results, cases):
         row = {**_run_row(name, cycle, strategy, times, result), "duration_s": cycle.duration_s,
                "rejected": result.solver["rejected"], "rhs_evaluations": result.solver["evaluations"],
                "jacobians": result.solver["jacobians"], "events": len(result.events),
@@ -380,7 +396,7 @@ def print_throughput(rows: list[dict]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", nargs="+", default=list(hh.bundled_cycles()))
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--no-reference", action="store_true")
     parser.add_argument("--no-fastsim", action="store_true")
     parser.add_argument("--no-compile", action="store_true")
