@@ -8,10 +8,11 @@ Usage: python benchmarks/run.py [--cycles NAME ...] [--repeats 7] [--no-referenc
 
 Prints one table per part and writes every figure to ``--output`` (JSON). Warm figures are the
 minimum and median of ``--repeats`` runs after a run that loads or compiles the code (the whole
-cycles' repeats in rounds over the cases); the hybrid's
-lambda is calibrated once per cycle beforehand, outside the timing, and the reference path runs
-once per case with the same lambda. Speed is compared only as ratios measured in this same process
-run: on a shared machine absolute times drift with the load (reported as the load average).
+cycles' repeats in rounds over the cases); the hybrid's lambda is calibrated once per cycle
+beforehand, outside the timing. The reference path runs twice per case with the same lambda (the
+faster run counts); ours are timed again right after FASTSim's on the same cycles. Speed is compared
+only as ratios measured in this same process run: on a shared machine absolute times drift with the
+load (reported as the load average).
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ THROUGHPUT_RUNS = 16         # eudc hybrid runs per worker count
 THROUGHPUT_WORKERS = (1, 2)
 COLD_START_ARGS = ("run", "eudc", "--lambda", "2.6", "--quiet")
 TOLERANCE_CYCLES = ("ftp75", "nedc")
+REFERENCE_REPEATS = 2  # runs of the reference path per case (each takes seconds)
 TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)  # the last is the accuracy reference
 
 
@@ -189,7 +191,7 @@ def _run_row(name: str, cycle, strategy: str, times: Timings, result) -> dict:
 def bench_cycles(names: list[str], repeats: int, reference: bool) -> list[dict]:
     """Every case on the fast path, its repeats in rounds of one run of each case after a first run of
     each (not timed): a spell of load on the machine then touches one repeat of many cases, not many
-    repeats of one. The reference path after them, once per case."""
+    repeats of one. The reference path after them, the faster of REFERENCE_REPEATS runs per case."""
     cases = list(_cases(names))
     timings = [Timings() for _ in cases]
     for name, cycle, vehicle, strategy, lam in cases:
@@ -204,11 +206,11 @@ def bench_cycles(names: list[str], repeats: int, reference: bool) -> list[dict]:
                "jacobians": result.solver["jacobians"], "events": len(result.events),
                "rhs_by_purpose": _rhs_by_purpose(result.solver),
                "integrator_share": statistics.median(times.compiled)}
-        if reference:
-            ref_times, ref = _timed(1, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam,
+        if reference:  # the faster of its runs: a spell of load during one would flatter the ratio
+            ref_times, ref = _timed(REFERENCE_REPEATS, hh.simulate, cycle, vehicle, strategy, ecms_lambda=lam,
                                     backend="reference")
-            ref_time = ref_times[0]
-            row["reference"] = {"wall_s": ref_time, "cpu_s": ref_times.cpu[0],
+            ref_time = min(ref_times)
+            row["reference"] = {"wall_s": ref_time, "cpu_s": min(ref_times.cpu), "repeats": len(ref_times),
                                 "rhs_evaluations": ref.solver["evaluations"], "fuel_kg": ref.fuel_kg,
                                 "couplings": ref.clutch_couplings, "events": len(ref.events)}
             row["reference_over_fast"] = ref_time / row["median_s"]
@@ -232,7 +234,8 @@ def print_breakdown(rows: list[dict]) -> None:
 
 
 def print_cycle_header() -> None:
-    print("\nWhole cycles, fast path warm (min and median of the repeats) and reference path (one run)")
+    print("\nWhole cycles, fast path warm (min and median of the repeats) and reference path (the faster of "
+          f"{REFERENCE_REPEATS} runs)")
     print(f"  {'cycle':7s} {'strategy':8s} {'min s':>7s} {'med s':>7s} {'x real':>7s} {'steps':>7s} {'RHS':>8s} "
           f"{'jacs':>6s} {'events':>6s} {'ref s':>7s} {'ref/fast':>8s} {'fuel diff':>9s} {'couplings':>10s}")
 
@@ -283,35 +286,34 @@ def _print_tolerance_row(r: dict) -> None:
 
 
 # --- FASTSim 3 ----------------------------------------------------------------------------------
-def bench_fastsim(repeats: int, ours: dict[tuple[str, str], float]) -> dict:
+def bench_fastsim(repeats: int) -> dict:
     """``SimDrive.run()`` (``walk()`` before FASTSim 3.1, now its deprecated alias) of FASTSim's bundled
-    cars on its bundled cycles, against our median on the same cycle for the comparable strategy
-    (``ours``: (cycle, strategy) -> median wall and CPU seconds)."""
+    cars on its bundled cycles, each followed by as many runs of ours on the same cycle with the
+    comparable strategy, so that both are timed in the same seconds; the ratio is of the medians."""
     try:
         import fastsim
     except ImportError:
         return {"available": False, "install": 'pip install "hybrid_hev[bench]"'}
+    ours = {(name, strategy): (cycle, vehicle, lam) for name, cycle, vehicle, strategy, lam in _cases(FASTSIM_CYCLES)}
     rows = []
     for strategy, vehicle_file in FASTSIM_VEHICLES.items():
         vehicle = fastsim.Vehicle.from_resource(vehicle_file)
         for name in FASTSIM_CYCLES:
             cycle = fastsim.Cycle.from_resource(f"{name}.csv")
+            our_cycle, our_vehicle, lam = ours[(name, strategy)]
             sd = fastsim.SimDrive(vehicle, cycle)
-            walk = sd.run if hasattr(sd, "run") else sd.walk
-            walk()  # warm-up
-            times = Timings()
+            (sd.run if hasattr(sd, "run") else sd.walk)()  # warm-up
+            hh.simulate(our_cycle, our_vehicle, strategy, ecms_lambda=lam)
+            times, our_times = Timings(), Timings()
             for _ in range(repeats):
                 sd = fastsim.SimDrive(vehicle, cycle)
-                walk = sd.run if hasattr(sd, "run") else sd.walk
-                c0, t0 = time.process_time(), time.perf_counter()
-                walk()
-                times.append(time.perf_counter() - t0)
-                times.cpu.append(time.process_time() - c0)
-            row = {"vehicle": vehicle_file, "cycle": name, "compared_with": strategy, **_summary(times)}
-            if (name, strategy) in ours:
-                wall, cpu = ours[(name, strategy)]
-                row["ours_over_fastsim"] = wall / row["median_s"]
-                row["ours_over_fastsim_cpu"] = cpu / row["cpu_median_s"]
+                _time_call(times, sd.run if hasattr(sd, "run") else sd.walk)
+            for _ in range(repeats):  # right after, not alternated: each run with its own code and data in cache
+                _time_call(our_times, hh.simulate, our_cycle, our_vehicle, strategy, ecms_lambda=lam)
+            row = {"vehicle": vehicle_file, "cycle": name, "compared_with": strategy, **_summary(times),
+                   "ours": _summary(our_times)}
+            row["ours_over_fastsim"] = row["ours"]["median_s"] / row["median_s"]
+            row["ours_over_fastsim_cpu"] = row["ours"]["cpu_median_s"] / row["cpu_median_s"]
             rows.append(row)
     return {"available": True, "version": getattr(fastsim, "__version__", "?"), "runs": rows}
 
@@ -321,11 +323,11 @@ def print_fastsim(f: dict) -> None:
     if not f["available"]:
         print(f"  fastsim is not installed; install the bench extra: {f['install']}")
         return
-    print(f"  {'vehicle':44s} {'cycle':6s} {'min ms':>7s} {'med ms':>7s} {'ours/FASTSim':>12s} {'(CPU)':>6s}")
+    print(f"  {'vehicle':44s} {'cycle':6s} {'min ms':>7s} {'med ms':>7s} {'ours ms':>7s} {'ours/FASTSim':>12s} "
+          f"{'(CPU)':>6s}")
     for r in f["runs"]:
-        ratio = (f"{r['ours_over_fastsim']:12.1f} {r['ours_over_fastsim_cpu']:6.1f}" if "ours_over_fastsim" in r
-                 else f"{'-':>12s} {'-':>6s}")
-        print(f"  {r['vehicle']:44s} {r['cycle']:6s} {1e3 * r['min_s']:7.1f} {1e3 * r['median_s']:7.1f} {ratio}"
+        print(f"  {r['vehicle']:44s} {r['cycle']:6s} {1e3 * r['min_s']:7.1f} {1e3 * r['median_s']:7.1f} "
+              f"{1e3 * r['ours']['median_s']:7.1f} {r['ours_over_fastsim']:12.1f} {r['ours_over_fastsim_cpu']:6.1f}"
               f"  (against {r['compared_with']})")
 
 
@@ -420,8 +422,7 @@ def main() -> None:
         print_tolerance_header()
         results["tolerance"] = bench_tolerance(max(1, args.repeats // 2 + 1))
     if not args.no_fastsim:
-        ours = {(r["cycle"], r["strategy"]): (r["median_s"], r["cpu_median_s"]) for r in results["cycles"]}
-        results["fastsim"] = bench_fastsim(args.repeats, ours)
+        results["fastsim"] = bench_fastsim(args.repeats)
         print_fastsim(results["fastsim"])
     if not args.no_scaling:
         results["scaling"] = bench_scaling(max(1, args.repeats // 2))
