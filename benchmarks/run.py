@@ -294,7 +294,8 @@ def bench_fastsim(repeats: int) -> dict:
         import fastsim
     except ImportError:
         return {"available": False, "install": 'pip install "hybrid_hev[bench]"'}
-    ours = {(name, strategy): (cycle, vehicle, lam) for name, cycle, vehicle, strategy, lam in _cases(FASTSIM_CYCLES)}
+    ours = {(name, strategy): (cycle, vehicle, lam)
+            for name, cycle, vehicle, strategy, lam in _cases(FASTSIM_CYCLES)}
     rows = []
     for strategy, vehicle_file in FASTSIM_VEHICLES.items():
         vehicle = fastsim.Vehicle.from_resource(vehicle_file)
@@ -308,7 +309,7 @@ def bench_fastsim(repeats: int) -> dict:
             for _ in range(repeats):
                 sd = fastsim.SimDrive(vehicle, cycle)
                 _time_call(times, sd.run if hasattr(sd, "run") else sd.walk)
-            for _ in range(repeats):  # right after, not alternated: each run with its own code and data in cache
+            for _ in range(repeats):  # right after, not alternated: each with its own code and data cached
                 _time_call(our_times, hh.simulate, our_cycle, our_vehicle, strategy, ecms_lambda=lam)
             row = {"vehicle": vehicle_file, "cycle": name, "compared_with": strategy, **_summary(times),
                    "ours": _summary(our_times)}
