@@ -94,3 +94,21 @@ def test_an_engine_run_down_purges_its_film_through_the_catalyst_at_the_lean_end
     """The run-down's excess air: the HC efficiency the stop reset uses is the table's leanest (0.93)."""
     p = model_parameters(hh.load_vehicle(), "hybrid")
     assert p.catalyst_run_down_hc_efficiency == HC_EFF[-1][1]
+
+
+def test_the_not_a_knot_spline_is_scipys_to_rounding():
+    """The tables' spline coefficients, computed without scipy, against scipy's CubicSpline on random
+    tables of 4 to 30 points; too few points or a non-increasing x are refused."""
+    from scipy.interpolate import CubicSpline
+
+    from hybrid_hev.physics.tables import not_a_knot_spline
+
+    rng = np.random.default_rng(3)
+    for n in list(range(4, 31)) * 4:
+        x = np.cumsum(rng.uniform(0.05, 1.0, n))
+        y = rng.normal(size=n)
+        expected = CubicSpline(x, y, bc_type="not-a-knot").c.T.ravel()
+        assert np.allclose(not_a_knot_spline(x, y), expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+    for x, y in (([0.0, 1.0, 2.0], [0.0, 1.0, 0.0]), ([0.0, 2.0, 1.0, 3.0], [0.0, 1.0, 0.0, 1.0])):
+        with pytest.raises(ValueError, match="at least 4 points with increasing x"):
+            not_a_knot_spline(x, y)

@@ -22,9 +22,7 @@ from importlib import resources
 
 import numba as nb
 import numpy as np
-from scipy.interpolate import CubicSpline
-
-from .tables import interp_linear_short, interp_piecewise_cubic
+from .tables import interp_linear_short, interp_piecewise_cubic, not_a_knot_spline
 
 __all__ = ["EmissionModel", "catalyst_efficiencies", "clip_lambda", "emission_model", "engine_out",
            "species_mass_flows"]
@@ -92,8 +90,7 @@ def _read_tables() -> dict[str, object]:
         lam, value = _rows(table)
         out[f"{species}_lambda"] = tuple(lam)
         if kind == "spline":
-            spline = CubicSpline(lam, value, bc_type="not-a-knot")
-            out[f"{species}_coefficients"] = tuple(spline.c.T.ravel())
+            out[f"{species}_coefficients"] = not_a_knot_spline(lam, value)
         else:
             out[f"{species}_value"] = tuple(value)
     shift = {"co": -raw["offset"], "nox": raw["offset"], "hc": -raw["offset"]}

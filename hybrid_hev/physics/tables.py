@@ -1,4 +1,5 @@
-"""Piecewise-linear table look-up for the compiled model."""
+"""Table look-up for the compiled model (piecewise linear, and piecewise cubic with the coefficients of
+:func:`not_a_knot_spline`)."""
 
 import numba as nb
 import numpy as np
@@ -79,3 +80,36 @@ def interp_piecewise_cubic(breaks, coefficients, x):
     k = _interval(breaks, x)
     s = x - breaks[k]
     return ((coefficients[4 * k] * s + coefficients[4 * k + 1]) * s + coefficients[4 * k + 2]) * s + coefficients[4 * k + 3]
+
+
+def not_a_knot_spline(x, y) -> tuple[float, ...]:
+    """Coefficients of the cubic spline through (x, y) with the not-a-knot end conditions (MATLAB's
+    ``spline``), for :func:`interp_piecewise_cubic`: (c0, c1, c2, c3) of each interval in turn, as
+    scipy's ``CubicSpline(x, y, bc_type="not-a-knot").c`` transposed and flattened. ``x`` increasing,
+    at least 4 points.
+
+    The spline's slopes s solve the tridiagonal system of continuous second derivatives at the
+    interior knots, closed by a continuous third derivative at the second and the last but one."""
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    n = x.shape[0]
+    if n < 4 or y.shape != x.shape or not np.all(np.diff(x) > 0.0):
+        raise ValueError(f"a not-a-knot spline needs at least 4 points with increasing x, got x = {x.tolist()}")
+    h = np.diff(x)
+    slope = np.diff(y) / h
+    a = np.zeros((n, n))
+    b = np.zeros(n)
+    for i in range(1, n - 1):  # continuous second derivative at knot i
+        a[i, i - 1], a[i, i], a[i, i + 1] = h[i], 2.0 * (h[i - 1] + h[i]), h[i - 1]
+        b[i] = 3.0 * (h[i] * slope[i - 1] + h[i - 1] * slope[i])
+    d = x[2] - x[0]  # continuous third derivative at knot 1 ...
+    a[0, 0], a[0, 1] = h[1], d
+    b[0] = ((h[0] + 2.0 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d
+    d = x[-1] - x[-3]  # ... and at knot n - 2
+    a[-1, -2], a[-1, -1] = d, h[-2]
+    b[-1] = (h[-1] ** 2 * slope[-2] + (2.0 * d + h[-1]) * h[-2] * slope[-1]) / d
+    s = np.linalg.solve(a, b)
+    t = (s[:-1] + s[1:] - 2.0 * slope) / h
+    coefficients = np.stack([t / h, (slope - s[:-1]) / h - t, s[:-1], y[:-1]], axis=1)
+    return tuple(float(c) for c in coefficients.ravel())
+
