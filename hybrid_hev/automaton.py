@@ -14,10 +14,13 @@ location is entered, so the compiled integrator sees only numbers.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from functools import cached_property
+from typing import TYPE_CHECKING, Callable
 
-import networkx as nx
 import numpy as np
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 from .layout import CLUTCH_NAMES, CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_MODE, SIGNAL_NAMES, SIGNAL_UNITS
 
@@ -176,7 +179,6 @@ class Automaton:
         for i, e in enumerate(self.edges):
             self._by_source.setdefault((e.component, e.source), []).append((i, e))
         self._guards_by_state: dict[bytes, GuardArrays] = {}
-        self.graph = self._graph()
 
     def locations(self, component: str) -> list[str]:
         return [n[1] for n in self.graph.nodes if n[0] == component]
@@ -217,7 +219,12 @@ class Automaton:
             arrays = self._guards_by_state[key] = GuardArrays(self.enabled_candidates(d))
         return arrays
 
-    def _graph(self) -> nx.MultiDiGraph:
+    @cached_property
+    def graph(self) -> nx.MultiDiGraph:
+        """Locations as nodes, edges as keyed edges (built on first use: a simulation needs no graph,
+        and networkx takes a tenth of a second to import)."""
+        import networkx as nx
+
         g = nx.MultiDiGraph(strategy=self.strategy)
         for m in self.modes.values():
             for c in m.clutch_substates:

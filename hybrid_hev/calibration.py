@@ -12,8 +12,6 @@ import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from .drive_cycle import DriveCycle
 from .layout import X_SOC
 from .parameters import VehicleParameters
@@ -111,6 +109,8 @@ def calibrate_lambda(vehicle: VehicleParameters, cycle: DriveCycle, tolerance: f
             found.append((lam, value))
             raise _Converged
         return value
+
+    from scipy.optimize import brentq  # here, not at import: a fifth of a second a process need not spend
 
     try:
         brentq(drift_or_stop, a, b, xtol=1e-9, maxiter=max_simulations)

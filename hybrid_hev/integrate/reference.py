@@ -8,7 +8,6 @@ guard becomes positive; one positive at the restart point waits for a fresh cros
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..layout import (N_DYNAMIC, N_STATE, X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE, X_FUEL, X_HC_ENGINE_OUT,
                       X_HC_TAILPIPE, X_NOX_ENGINE_OUT, X_NOX_TAILPIPE)
@@ -44,6 +43,7 @@ def _past_root(event, dense, t_root, t_max):
 
 def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
     """Advance ``sim`` from its current (t, x) like :func:`rosenbrock.advance`; same return tuple."""
+    from scipy.integrate import solve_ivp  # here, not at import: the fast path never needs scipy
     o = sim.options
     d, q, params, data = sim.d, sim.q, sim.p_record, sim.cycle_data
     dxdt = np.zeros(N_STATE)
