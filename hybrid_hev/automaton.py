@@ -19,10 +19,10 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
+from .layout import CLUTCH_NAMES, CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_MODE, SIGNAL_NAMES, SIGNAL_UNITS
+
 if TYPE_CHECKING:
     import networkx as nx
-
-from .layout import CLUTCH_NAMES, CLUTCH_OPEN, D_CLUTCH, D_EM_SYNC, D_GEAR, D_MODE, SIGNAL_NAMES, SIGNAL_UNITS
 
 __all__ = ["Condition", "Edge", "Mode", "Rule", "Automaton", "GuardArrays", "COMPONENTS", "dominated_edges"]
 

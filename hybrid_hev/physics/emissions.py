@@ -22,6 +22,7 @@ from importlib import resources
 
 import numba as nb
 import numpy as np
+
 from .tables import interp_linear_short, interp_piecewise_cubic, not_a_knot_spline
 
 __all__ = ["EmissionModel", "catalyst_efficiencies", "clip_lambda", "emission_model", "engine_out",
