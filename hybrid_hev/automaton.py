@@ -243,8 +243,9 @@ class Automaton:
 
 class GuardArrays:
     """The guards of ``candidates`` (``(edge index, edge)`` by priority) as arrays: per edge and term the
-    signal's index and the sign, per edge the number of terms, and ``terms``, each term's (edge, term,
-    condition), from which a simulation resolves the thresholds."""
+    signal's index and the sign, per edge the number of terms; and each term's (edge, term, threshold
+    function), from which a simulation resolves the thresholds: in ``fixed_terms`` those that depend on
+    the parameters and the discrete state alone, in ``memory_terms`` those that read the event memory."""
 
     def __init__(self, candidates: list[tuple[int, Edge]]):
         self.candidates = candidates
@@ -253,13 +254,13 @@ class GuardArrays:
         self.index = np.zeros((n, k), dtype=np.int64)
         self.sign = np.zeros((n, k))
         self.nterm = np.zeros(n, dtype=np.int64)
-        self.terms = []
+        self.fixed_terms, self.memory_terms = [], []
         for i, (_, e) in enumerate(candidates):
             self.nterm[i] = len(e.conditions)
             for j, c in enumerate(e.conditions):
                 self.index[i, j] = c.signal
                 self.sign[i, j] = c.sign
-                self.terms.append((i, j, c))
+                (self.memory_terms if c.reads_memory else self.fixed_terms).append((i, j, c.threshold))
 
 
 def rule_table_markdown(automaton: Automaton, params=None) -> str:

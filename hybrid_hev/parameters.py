@@ -243,7 +243,7 @@ class VehicleParameters:
         for path, value in dotted.items():
             check_parameter_path(path)
             try:
-                changed = _with_value(changed, path.split("."), value, path.rpartition(".")[0])
+                changed = _with_value(changed, path.split("."), value, path)
             except ParameterError as err:
                 raise ParameterError(f"{self.source}: {err}") from None
         try:
@@ -253,14 +253,14 @@ class VehicleParameters:
         return changed
 
 
-def _with_value(section, keys: list[str], value: Any, where: str):
-    """A copy of the frozen ``section`` with the field at the path ``keys`` (a valid parameter path
-    below it) set to ``value``, checked as the loader checks it; ``where`` names the field's section."""
+def _with_value(section, keys: list[str], value: Any, path: str):
+    """A copy of the frozen ``section`` with the field at ``keys`` below it (the end of the valid
+    parameter path ``path``) set to ``value``, checked as the loader checks it."""
     f = next(f for f in dataclasses.fields(section) if f.name == keys[0])
     if len(keys) > 1:
-        value = _with_value(getattr(section, keys[0]), keys[1:], value, where)
+        value = _with_value(getattr(section, keys[0]), keys[1:], value, path)
     else:
-        value = _check_value(f"{where}.{f.name}", f, value)
+        value = _check_value(path, f, value)
     return dataclasses.replace(section, **{f.name: value})
 
 

@@ -148,8 +148,8 @@ class Simulation:
         self._sig = np.zeros(16)
         self._aux = np.zeros(16)
         self._atol = options.atol * _ATOL_SCALE
-        # by discrete state: its guards' arrays (the automaton's), the thresholds resolved from the
-        # parameters, and the terms whose thresholds read the event memory
+        # by discrete state: its guards' arrays (the automaton's) and the thresholds that do not read the
+        # event memory, resolved from the parameters
         self._guard_plans: dict[bytes, tuple] = {}
         # the enabled edges of the settled location and their guards' arrays, for the next stretch
         self._candidates: list[tuple[int, Edge]] = []
@@ -212,17 +212,13 @@ class Simulation:
         if plan is None:
             guards = self.automaton.guards(self.d)
             thr = np.zeros(guards.sign.shape)
-            memory_terms = []
-            for i, j, c in guards.terms:
-                if c.reads_memory:
-                    memory_terms.append((i, j, c.threshold))
-                else:
-                    thr[i, j] = c.threshold(self.p, self.q, self.d)
-            plan = self._guard_plans[key] = (guards, thr, memory_terms)
-        guards, thr, memory_terms = plan
-        if memory_terms:
+            for i, j, threshold in guards.fixed_terms:
+                thr[i, j] = threshold(self.p, self.q, self.d)
+            plan = self._guard_plans[key] = (guards, thr)
+        guards, thr = plan
+        if guards.memory_terms:
             thr = thr.copy()
-            for i, j, threshold in memory_terms:
+            for i, j, threshold in guards.memory_terms:
                 thr[i, j] = threshold(self.p, self.q, self.d)
         return guards.candidates, (guards.index, guards.sign, thr, guards.nterm)
 

@@ -160,6 +160,19 @@ def lu_solve(lu, pattern, b):
         b[i] = s * lu[i, i]
 
 
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _row_pair(lu, pattern, factor, i, b, c):
+    """Row i of a substitution with L (``factor`` 0) or U (1) for ``b`` and ``c`` side by side: each
+    entry less its row's terms of the factor, in the order :func:`lu_solve` takes them."""
+    s = b[i]
+    r = c[i]
+    for q in range(1, pattern[factor, i, 0] + 1):
+        j = pattern[factor, i, q]
+        s -= lu[i, j] * b[j]
+        r -= lu[i, j] * c[j]
+    return s, r
+
+
 @nb.njit(cache=True, error_model="numpy")
 def lu_solve_pair(lu, pattern, b, c):
     """Solve in place for two right-hand sides ``b`` and ``c``, each with the operations of
@@ -168,20 +181,8 @@ def lu_solve_pair(lu, pattern, b, c):
     _swap_entries(pattern, b)
     _swap_entries(pattern, c)
     for i in range(n):
-        s = b[i]
-        r = c[i]
-        for q in range(1, pattern[0, i, 0] + 1):
-            j = pattern[0, i, q]
-            s -= lu[i, j] * b[j]
-            r -= lu[i, j] * c[j]
-        b[i] = s
-        c[i] = r
+        b[i], c[i] = _row_pair(lu, pattern, 0, i, b, c)
     for i in range(n - 1, -1, -1):
-        s = b[i]
-        r = c[i]
-        for q in range(1, pattern[1, i, 0] + 1):
-            j = pattern[1, i, q]
-            s -= lu[i, j] * b[j]
-            r -= lu[i, j] * c[j]
+        s, r = _row_pair(lu, pattern, 1, i, b, c)
         b[i] = s * lu[i, i]
         c[i] = r * lu[i, i]

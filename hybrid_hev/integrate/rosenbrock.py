@@ -21,8 +21,9 @@ at its second stage, outside error control.
 writes as many derivatives as ``dxdt`` holds. Where only the dynamic states' are read (the Jacobian's
 columns, the guard checks inside a step, the event search), ``dxdt`` holds ``n_dyn``, and the flow need
 not compute its quadratures. It is inlined into a compiled caller, so that a caller naming the flow as
-a global (``powertrain.advance``) can be cached on disk. A guard is a conjunction of terms ``sign * (sig[index] - threshold)``; its value
-is their minimum and its edge fires when it becomes positive. Guarantees:
+a global (``powertrain.advance``) can be cached on disk. A guard is a conjunction of terms
+``sign * (sig[index] - threshold)``; its value is their minimum and its edge fires when it becomes
+positive. Guarantees:
 
 - every step ends exactly at the next breakpoint (a kink of the flow), so no kink is stepped over;
 - guards are checked on the dense output at least every ``guard_dt`` seconds and at every step end:
