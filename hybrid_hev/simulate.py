@@ -8,6 +8,7 @@ same compiled flow.
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 from collections import defaultdict
@@ -69,6 +70,16 @@ class SimulationOptions:
                 raise ValueError(f"option {name} must be positive, got {getattr(self, name)}")
 
 
+@functools.lru_cache(maxsize=32)
+def run_parameters(vehicle: VehicleParameters, strategy: str, light_off_s: float):
+    """(p, record): the model's parameters for a run with the catalyst's light-off at ``light_off_s``
+    [s], as the named tuple Python reads and as the record compiled code reads (by reference). Kept for
+    later runs of the same vehicle, strategy and light-off, which share them and never write them:
+    building the record takes about 0.1 ms of each run."""
+    p = model_parameters(vehicle, strategy)._replace(catalyst_light_off_time_s=light_off_s)
+    return p, parameter_record(p)
+
+
 # typical magnitude of each dynamic state, so that one atol fits all [unit of the state]
 _ATOL_SCALE = np.ones(N_DYNAMIC)
 _ATOL_SCALE[[X_W_E, X_W_IN, X_W_T, X_W_F, X_W_W, X_W_EM]] = 100.0
@@ -106,8 +117,7 @@ class Simulation:
         self.automaton = build_automaton(strategy)
         # the catalyst converts from its light-off time after a cold start, from the first instant after a hot one
         light_off = cycle.time_s[0] + vehicle.catalyst.light_off_time_s if cycle.cold_start else -math.inf
-        self.p = model_parameters(vehicle, strategy)._replace(catalyst_light_off_time_s=float(light_off))
-        self.p_record = parameter_record(self.p)  # what compiled code reads (by reference)
+        self.p, self.p_record = run_parameters(vehicle, strategy, float(light_off))
         self.cycle_data = np.ascontiguousarray(np.vstack([cycle.time_s, cycle.speed_mps, cycle.grade_rad]))
         preview = vehicle.driver.preview_time_s
         self.breaks = np.unique(np.concatenate([cycle.time_s, cycle.time_s - preview]))

@@ -78,3 +78,23 @@ def test_a_table_of_another_length_is_another_type():
 def test_what_is_not_a_number_is_refused_by_its_name(bad, message):
     with pytest.raises(TypeError, match=message.replace(".", r"\.")):
         parameter_record(Outer(Table((1.0, 2.0), bad), 1.0))
+
+
+def test_runs_of_the_same_vehicle_share_their_parameters_and_others_get_their_own():
+    import dataclasses
+
+    from hybrid_hev.drive_cycle import load_cycle
+    from hybrid_hev.simulate import Simulation
+
+    eudc, vehicle = load_cycle("eudc"), load_vehicle()
+    header = tuple(h for h in eudc.header if not h.lower().startswith("start:"))
+    cold, hot = (dataclasses.replace(eudc, header=header + (f"start: {start}",)) for start in ("cold", "hot"))
+    first, again = Simulation(cold, vehicle, "ice"), Simulation(cold, load_vehicle(), "ice")
+    assert again.p_record is first.p_record and again.p is first.p  # equal vehicles: built once
+    light_off = first.p_record[0]["catalyst_light_off_time_s"]
+    assert light_off == first.p.catalyst_light_off_time_s == eudc.time_s[0] + vehicle.catalyst.light_off_time_s
+    assert Simulation(hot, vehicle, "ice").p_record[0]["catalyst_light_off_time_s"] == -np.inf
+    other = Simulation(cold, vehicle.replace(**{"supervisor.ecms_lambda": 3.1}), "hybrid")
+    assert other.p_record[0]["supervisor_ecms_lambda"] == other.p.supervisor_ecms_lambda == 3.1
+    assert first.p_record[0]["supervisor_ecms_lambda"] != 3.1
+    assert other.p_record[0]["clutch_max_torque_nm"] != first.p_record[0]["clutch_max_torque_nm"]
