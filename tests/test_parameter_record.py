@@ -1,13 +1,16 @@
 """The parameter record: the model's named tuple of parameters as compiled code receives it."""
 
+import dataclasses
 from collections import namedtuple
 
 import numba as nb
 import numpy as np
 import pytest
 
+from hybrid_hev.drive_cycle import load_cycle
 from hybrid_hev.parameter_record import parameter_record
 from hybrid_hev.parameters import load_vehicle, model_parameters
+from hybrid_hev.simulate import Simulation
 
 
 def leaves(value, path=()):
@@ -81,11 +84,6 @@ def test_what_is_not_a_number_is_refused_by_its_name(bad, message):
 
 
 def test_runs_of_the_same_vehicle_share_their_parameters_and_others_get_their_own():
-    import dataclasses
-
-    from hybrid_hev.drive_cycle import load_cycle
-    from hybrid_hev.simulate import Simulation
-
     eudc, vehicle = load_cycle("eudc"), load_vehicle()
     header = tuple(h for h in eudc.header if not h.lower().startswith("start:"))
     cold, hot = (dataclasses.replace(eudc, header=header + (f"start: {start}",)) for start in ("cold", "hot"))
