@@ -64,7 +64,9 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
     ``params`` is :func:`hybrid_hev.parameter_record.parameter_record` of the model's parameters. A
     ``dxdt`` of the dynamic states' length (``N_DYNAMIC``) gets their derivatives alone: the
     quadratures' (the emissions among them) are left out, as the Jacobian and the guard checks need
-    none."""
+    none. An empty ``aux`` asks for the guard signals alone: the derivatives and the outputs are then
+    left out (the EM's current controller, the battery, the brakes among them), as the guard checks
+    inside a step and the event search read nothing else."""
     p = params[0]
     mode = d[D_MODE]
     clutch = d[D_CLUTCH]
@@ -179,16 +181,7 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
     if damp_by_em:
         t_em_req += t_damp
 
-    # EM (2.14-2.15) with its current controller, battery (2.16-2.17)
-    i_ref = 0.0
-    if synced:
-        i_ref = min(max(t_em_req / k_t, i_min), i_max)
-    u_em = current_controller_voltage(i_ref, i_em, w_em, p.machine_resistance_ohm, p.machine_inductance_h,
-                                      p.machine_back_emf_constant_v_s, p.machine_current_loop_bandwidth_rad_s, u_oc)
-    di_em = current_derivative(u_em, i_em, w_em, p.machine_resistance_ohm, p.machine_inductance_h,
-                               p.machine_back_emf_constant_v_s)
-    t_em = k_t * i_em
-    i_bat = current_for_power(u_em * i_em, u_oc, p.battery_internal_resistance_ohm)
+    t_em = k_t * i_em  # the EM's torque (2.14); its current controller and the battery follow the guard signals
 
     # engine: speed control unless locked to the wheels, then torque control
     t_in_ext = (t_em if synced else 0.0) - p.gearbox_input_damping_nms_per_rad * w_in
@@ -269,6 +262,31 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
             if ice_on:
                 a_e = (t_ice - t_cl) / j_e
 
+    sig[S_TIME] = t
+    sig[S_SPEED] = v
+    sig[S_SOC] = soc
+    sig[S_SLIP] = slip
+    sig[S_SLIP_DIRECTED] = slip * q[Q_SLIP_SIGN]
+    sig[S_ABS_SLIP] = abs(slip)
+    sig[S_LOCK_MARGIN] = t_max - abs(t_lock)
+    sig[S_DEMAND] = f_demand
+    sig[S_W_IN] = w_in
+    sig[S_REF_SPEED] = v_ref
+    sig[S_W_E] = w_e
+
+    if aux.shape[0] == 0:  # the guard signals alone were asked for
+        return
+
+    # EM (2.14-2.15) with its current controller, battery (2.16-2.17)
+    i_ref = 0.0
+    if synced:
+        i_ref = min(max(t_em_req / k_t, i_min), i_max)
+    u_em = current_controller_voltage(i_ref, i_em, w_em, p.machine_resistance_ohm, p.machine_inductance_h,
+                                      p.machine_back_emf_constant_v_s, p.machine_current_loop_bandwidth_rad_s, u_oc)
+    di_em = current_derivative(u_em, i_em, w_em, p.machine_resistance_ohm, p.machine_inductance_h,
+                               p.machine_back_emf_constant_v_s)
+    i_bat = current_for_power(u_em * i_em, u_oc, p.battery_internal_resistance_ohm)
+
     # friction brakes take the part of a braking demand the powertrain's own braking does not deliver:
     # F_brake = max(0, -F_demand - max(0, -F_powertrain)), continuous in the demand
     f_brake = 0.0
@@ -339,18 +357,6 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
         dxdt[X_CO_TAILPIPE] = co_a
         dxdt[X_NOX_TAILPIPE] = nox_a
         dxdt[X_HC_TAILPIPE] = hc_a
-
-    sig[S_TIME] = t
-    sig[S_SPEED] = v
-    sig[S_SOC] = soc
-    sig[S_SLIP] = slip
-    sig[S_SLIP_DIRECTED] = slip * q[Q_SLIP_SIGN]
-    sig[S_ABS_SLIP] = abs(slip)
-    sig[S_LOCK_MARGIN] = t_max - abs(t_lock)
-    sig[S_DEMAND] = f_demand
-    sig[S_W_IN] = w_in
-    sig[S_REF_SPEED] = v_ref
-    sig[S_W_E] = w_e
 
     aux[A_T_ICE] = t_ice
     aux[A_T_EM] = t_em

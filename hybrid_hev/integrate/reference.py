@@ -49,6 +49,7 @@ def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
     dxdt = np.zeros(N_STATE)
     sig = np.zeros(16)
     aux = np.zeros(16)
+    no_aux = np.zeros(0)  # an empty aux asks the flow for the guard signals alone
     g = np.zeros(g_nterm.shape[0])
     evals = 0
 
@@ -60,7 +61,7 @@ def advance_reference(sim, g_index, g_sign, g_thr, g_nterm, out_t, out_x):
 
     def make_event(k):
         def event(t, x):
-            evaluate(t, x, d, q, params, data, dxdt, sig, aux)
+            evaluate(t, x, d, q, params, data, dxdt, sig, no_aux)
             guard_values(sig, g_index, g_sign, g_thr, g_nterm, g)
             return g[k]
         event.terminal = True

@@ -18,12 +18,13 @@ of power, which the flow does not read): each step advances them by the midpoint
 at its second stage, outside error control.
 
 ``advance`` is generic: the flow is any compiled ``model(t, x, d, q, p, data, dxdt, sig, aux)`` that
-writes as many derivatives as ``dxdt`` holds. Where only the dynamic states' are read (the Jacobian's
-columns, the guard checks inside a step, the event search), ``dxdt`` holds ``n_dyn``, and the flow need
-not compute its quadratures. It is inlined into a compiled caller, so that a caller naming the flow as
-a global (``powertrain.advance``) can be cached on disk. A guard is a conjunction of terms
-``sign * (sig[index] - threshold)``; its value is their minimum and its edge fires when it becomes
-positive. Guarantees:
+writes as many derivatives as ``dxdt`` holds and as many outputs as ``aux`` holds. Where only the
+dynamic states' are read (the Jacobian's columns), ``dxdt`` holds ``n_dyn``, and the flow need not
+compute its quadratures; where only the guard signals are read (the guard checks inside a step, the
+event search), ``aux`` is empty as well, and the flow need not compute its derivatives. It is inlined
+into a compiled caller, so that a caller naming the flow as a global (``powertrain.advance``) can be
+cached on disk. A guard is a conjunction of terms ``sign * (sig[index] - threshold)``; its value is
+their minimum and its edge fires when it becomes positive. Guarantees:
 
 - every step ends exactly at the next breakpoint (a kink of the flow), so no kink is stepped over;
 - guards are checked on the dense output at least every ``guard_dt`` seconds and at every step end:
@@ -220,6 +221,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
     pattern_fits = False  # the pattern was recorded for the present Jacobian
     sig = np.zeros(_N_SIG)
     aux = np.zeros(_N_AUX)
+    no_aux = np.zeros(0)  # an empty aux asks the flow for the guard signals alone
     g_now = np.empty(n_guard)
     g_new = np.empty(n_guard)
     g_ta = np.empty(n_guard)  # the guards at the start and the end of the interval searched (copied
@@ -359,7 +361,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
             if j < n_sub:
                 tj = t + (t_new - t) * j / n_sub
                 _dense_dynamic(t, h, x, k1, k2, n_dyn, tj, xs)
-                model(tj, xs, d, q, p, data, scratch, sig, aux)
+                model(tj, xs, d, q, p, data, scratch, sig, no_aux)
                 evals += 1
                 guard_values(sig, g_index, g_sign, g_thr, g_nterm, g_now)
             else:
@@ -396,7 +398,7 @@ def advance(model, t0, x0, t_stop, d, q, p, data, breaks, g_index, g_sign, g_thr
                     tm = tb - fb * width / (fb - fa)
                 tm = min(max(tm, ta + 0.5 * event_tol), tb - 0.5 * event_tol)
                 _dense_dynamic(t, h, x, k1, k2, n_dyn, tm, xs)
-                model(tm, xs, d, q, p, data, scratch, sig, aux)
+                model(tm, xs, d, q, p, data, scratch, sig, no_aux)
                 evals += 1
                 searches += 1
                 guard_values(sig, g_index, g_sign, g_thr, g_nterm, g_now)
