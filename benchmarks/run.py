@@ -286,6 +286,11 @@ def _print_tolerance_row(r: dict) -> None:
 
 
 # --- FASTSim 3 ----------------------------------------------------------------------------------
+def _fastsim_walk(sim_drive):
+    """FASTSim's whole-cycle walk of ``sim_drive``: ``run`` since FASTSim 3.1, ``walk`` before."""
+    return sim_drive.run if hasattr(sim_drive, "run") else sim_drive.walk
+
+
 def bench_fastsim(repeats: int) -> dict:
     """``SimDrive.run()`` (``walk()`` before FASTSim 3.1, now its deprecated alias) of FASTSim's bundled
     cars on its bundled cycles, each followed by as many runs of ours on the same cycle with the
@@ -303,12 +308,12 @@ def bench_fastsim(repeats: int) -> dict:
             cycle = fastsim.Cycle.from_resource(f"{name}.csv")
             our_cycle, our_vehicle, lam = ours[(name, strategy)]
             sd = fastsim.SimDrive(vehicle, cycle)
-            (sd.run if hasattr(sd, "run") else sd.walk)()  # warm-up
+            _fastsim_walk(sd)()  # warm-up
             hh.simulate(our_cycle, our_vehicle, strategy, ecms_lambda=lam)
             times, our_times = Timings(), Timings()
             for _ in range(repeats):
                 sd = fastsim.SimDrive(vehicle, cycle)
-                _time_call(times, sd.run if hasattr(sd, "run") else sd.walk)
+                _time_call(times, _fastsim_walk(sd))
             for _ in range(repeats):  # right after, not alternated: each with its own code and data cached
                 _time_call(our_times, hh.simulate, our_cycle, our_vehicle, strategy, ecms_lambda=lam)
             row = {"vehicle": vehicle_file, "cycle": name, "compared_with": strategy, **_summary(times),
@@ -407,6 +412,8 @@ def main() -> None:
     parser.add_argument("--no-scaling", action="store_true", help="skip scaling and throughput")
     parser.add_argument("--output", type=Path, default=Path(__file__).with_name("results.json"))
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be at least 1, got {args.repeats}")
 
     results = {"machine": machine()}
     m = results["machine"]

@@ -112,4 +112,3 @@ def not_a_knot_spline(x, y) -> tuple[float, ...]:
     t = (s[:-1] + s[1:] - 2.0 * slope) / h
     coefficients = np.stack([t / h, (slope - s[:-1]) / h - t, s[:-1], y[:-1]], axis=1)
     return tuple(float(c) for c in coefficients.ravel())
-
