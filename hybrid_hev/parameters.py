@@ -420,16 +420,25 @@ def _from_dict_root(raw: dict, source: str) -> VehicleParameters:
 
 
 def load_vehicle(path: str | Path | None = None) -> VehicleParameters:
-    """Read vehicle parameters from a TOML file; ``None`` gives the bundled default vehicle."""
+    """Read vehicle parameters from a TOML file, at every call; ``None`` gives the bundled default
+    vehicle, parsed once per process (a VehicleParameters is immutable)."""
     if path is None:
-        text = resources.files("hybrid_hev.data").joinpath("default_vehicle.toml").read_text(encoding="utf-8")
-        source = "bundled:default_vehicle.toml"
-    else:
-        p = Path(path)
-        if not p.is_file():
-            raise ParameterError(f"{p}: vehicle file not found; give the path to a TOML file")
-        text = p.read_text(encoding="utf-8")
-        source = str(p)
+        return _bundled_vehicle()
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"{p}: vehicle file not found; give the path to a TOML file")
+    return _parsed(p.read_text(encoding="utf-8"), str(p))
+
+
+@functools.cache
+def _bundled_vehicle() -> VehicleParameters:
+    """The bundled default vehicle, parsed at the first call."""
+    text = resources.files("hybrid_hev.data").joinpath("default_vehicle.toml").read_text(encoding="utf-8")
+    return _parsed(text, "bundled:default_vehicle.toml")
+
+
+def _parsed(text: str, source: str) -> VehicleParameters:
+    """The vehicle of TOML ``text``; ``source`` names the file in error messages."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

@@ -86,6 +86,19 @@ def test_bundled_vehicle_loads(vehicle):
     assert hh.load_vehicle() == vehicle
 
 
+def test_bundled_vehicle_is_parsed_once_and_a_file_at_every_call(tmp_path):
+    """The bundled vehicle is one frozen object per process (as the bundled cycles are); a vehicle file
+    is read again at each call, so an edit between two runs reaches the second."""
+    assert load_vehicle() is load_vehicle()
+    with pytest.raises(AttributeError):
+        load_vehicle().vehicle.mass_kg = 1.0
+    path = write(tmp_path, BUNDLED_TEXT)
+    first = load_vehicle(path)
+    path.write_text(set_value(BUNDLED_TEXT, "vehicle", "mass_kg", "1600.0"), encoding="utf-8")
+    assert load_vehicle(path).vehicle.mass_kg == 1600.0
+    assert first.vehicle.mass_kg == load_vehicle().vehicle.mass_kg
+
+
 def test_unmodified_copy_of_the_bundled_file_loads_to_the_same_values(tmp_path, vehicle):
     """Baseline of the error cases below: the copied text is valid, only the edit breaks it."""
     path = write(tmp_path, BUNDLED_TEXT)
