@@ -87,7 +87,8 @@ def test_runs_of_the_same_vehicle_share_their_parameters_and_others_get_their_ow
     eudc, vehicle = load_cycle("eudc"), load_vehicle()
     header = tuple(h for h in eudc.header if not h.lower().startswith("start:"))
     cold, hot = (dataclasses.replace(eudc, header=header + (f"start: {start}",)) for start in ("cold", "hot"))
-    first, again = Simulation(cold, vehicle, "ice"), Simulation(cold, load_vehicle(), "ice")
+    # an equal vehicle, another object (load_vehicle() gives the bundled one itself at every call)
+    first, again = Simulation(cold, vehicle, "ice"), Simulation(cold, dataclasses.replace(vehicle), "ice")
     assert again.p_record is first.p_record and again.p is first.p  # equal vehicles: built once
     light_off = first.p_record[0]["catalyst_light_off_time_s"]
     assert light_off == first.p.catalyst_light_off_time_s == eudc.time_s[0] + vehicle.catalyst.light_off_time_s
