@@ -84,11 +84,12 @@ S_DEMAND = 7         # driver's demanded tractive force at the wheels [N]
 S_W_IN = 8           # input-shaft speed [rad/s]
 S_REF_SPEED = 9      # drive-cycle reference speed [m/s]
 S_W_E = 10           # engine speed [rad/s]
-N_SIGNAL = 11
+S_W_IN_WHEELS = 11   # input-shaft speed the wheels set through the gear, w_w i_f i_g (in neutral: w_in) [rad/s]
+N_SIGNAL = 12
 
 SIGNAL_NAMES = ("t", "v", "SOC", "slip", "slip (directed)", "|slip|", "lock margin", "demand", "w_in", "v_ref",
-                "w_ICE")
-SIGNAL_UNITS = ("s", "m/s", "", "rad/s", "rad/s", "rad/s", "N m", "N", "rad/s", "m/s", "rad/s")
+                "w_ICE", "w_in(wheels)")
+SIGNAL_UNITS = ("s", "m/s", "", "rad/s", "rad/s", "rad/s", "N m", "N", "rad/s", "m/s", "rad/s", "rad/s")
 
 # Auxiliary outputs of the model (trace columns that are not states)
 A_T_ICE = 0       # engine torque [N m]

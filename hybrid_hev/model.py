@@ -27,16 +27,15 @@ from .control.ecms import ecms_split
 from .control.ecu import available_torque, engine_unit
 from .control.engine_speed import speed_control_integral_rate, speed_control_torque
 from .control.torque_split import split_torque
-from .layout import (A_AIR_FLOW, A_FIRING, A_FUEL_RATE, A_F_BRAKE, A_F_DEMAND, A_I_BAT, A_LAMBDA, A_P_SLIP,
-                     A_THROTTLE, A_T_CLUTCH, A_T_DRIVE, A_T_EM, A_T_ICE, A_T_PROP, A_U_EM, A_V_REF, CLUTCH_LOCKED,
-                     CLUTCH_SLIPPING, D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, D_SHIFT_TARGET,
-                     MODE_BRAKING, MODE_CHARGING, MODE_HYBRID, MODE_ICE, MODE_STANDSTILL_CHARGING, N_DYNAMIC,
-                     Q_SLIP_SIGN, STRATEGY_ICE, S_ABS_SLIP, S_DEMAND, S_LOCK_MARGIN, S_REF_SPEED, S_SLIP,
-                     S_SLIP_DIRECTED, S_SOC, S_SPEED, S_TIME, S_W_E, S_W_IN, X_CO_ENGINE_OUT, X_CO_TAILPIPE,
-                     X_DISTANCE, X_E_BAT_LOSS, X_E_BRAKE, X_E_DAMP, X_E_ECH, X_E_EM_LOSS, X_E_GRADE, X_E_ICE,
-                     X_E_RESIST, X_E_SLIP, X_FUEL, X_HC_ENGINE_OUT, X_HC_TAILPIPE, X_I_EM, X_NOX_ENGINE_OUT,
-                     X_NOX_TAILPIPE, X_PHI_D, X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER,
-                     X_Z_ENGINE)
+from .layout import (A_AIR_FLOW, A_FIRING, A_FUEL_RATE, A_F_BRAKE, A_F_DEMAND, A_I_BAT, A_LAMBDA, A_P_SLIP, A_THROTTLE,
+                     A_T_CLUTCH, A_T_DRIVE, A_T_EM, A_T_ICE, A_T_PROP, A_U_EM, A_V_REF, CLUTCH_LOCKED, CLUTCH_SLIPPING,
+                     D_CLUTCH, D_EM_SYNC, D_GEAR, D_HELD, D_ICE_ON, D_MODE, D_SHIFT_TARGET, MODE_BRAKING,
+                     MODE_CHARGING, MODE_HYBRID, MODE_ICE, MODE_STANDSTILL_CHARGING, N_DYNAMIC, Q_SLIP_SIGN,
+                     STRATEGY_ICE, S_ABS_SLIP, S_DEMAND, S_LOCK_MARGIN, S_REF_SPEED, S_SLIP, S_SLIP_DIRECTED, S_SOC,
+                     S_SPEED, S_TIME, S_W_E, S_W_IN, S_W_IN_WHEELS, X_CO_ENGINE_OUT, X_CO_TAILPIPE, X_DISTANCE,
+                     X_E_BAT_LOSS, X_E_BRAKE, X_E_DAMP, X_E_ECH, X_E_EM_LOSS, X_E_GRADE, X_E_ICE, X_E_RESIST, X_E_SLIP,
+                     X_FUEL, X_HC_ENGINE_OUT, X_HC_TAILPIPE, X_I_EM, X_NOX_ENGINE_OUT, X_NOX_TAILPIPE, X_PHI_D,
+                     X_PHI_P, X_SOC, X_W_E, X_W_EM, X_W_F, X_W_IN, X_W_T, X_W_W, X_Z_DRIVER, X_Z_ENGINE)
 from .physics.battery import current_for_power, open_circuit_voltage
 from .physics.clutch import dissipated_power, engagement_capacity, slipping_torque
 from .physics.driveline import shaft_torque
@@ -274,6 +273,7 @@ def evaluate(t, x, d, q, params, cycle, dxdt, sig, aux):
     sig[S_W_IN] = w_in
     sig[S_REF_SPEED] = v_ref
     sig[S_W_E] = w_e
+    sig[S_W_IN_WHEELS] = i_total * w_w if in_gear else w_in
 
     if aux.shape[0] == 0:  # the guard signals alone were asked for
         return

@@ -26,7 +26,7 @@ from .conditions import can_couple, must_decouple, no_traction, traction
 from .layout import (CLUTCH_LOCKED, CLUTCH_OPEN, CLUTCH_SLIPPING, D_GEAR, D_HELD, D_MODE,
                      D_SHIFT_TARGET, MODE_STANDSTILL, MODE_STANDSTILL_CHARGING, Q_PENDING_SINCE, Q_SHIFT_END,
                      Q_SLIP_REVERSED_AT, Q_SLIP_SIGN,
-                     S_ABS_SLIP, S_LOCK_MARGIN, S_SLIP_DIRECTED, S_SPEED, S_TIME, S_W_IN)
+                     S_ABS_SLIP, S_LOCK_MARGIN, S_SLIP_DIRECTED, S_SPEED, S_TIME, S_W_IN, S_W_IN_WHEELS)
 
 STRATEGY_MODES = {
     "hybrid": ("standstill", "standstill_charging", "ice", "electric", "hybrid", "charging", "braking", "coasting"),
@@ -53,6 +53,12 @@ lock_speed_if_in_gear = Condition(
 fast_enough_if_in_gear = Condition(
     S_W_IN, ">", lambda p, q, d: p.supervisor_couple_speed_rad_s if d[D_GEAR] > 0 else -math.inf,
     "couple_speed (in gear)")
+# an open clutch locks in gear only where the wheels hold the input shaft above the decouple speed: the
+# shaft itself rings after every step of the clutch torque, by more than the band from the decouple to the
+# couple speed after an anti-stall release, and a lock-up at a swing's crest would last until it swings back
+wheels_hold_speed_if_in_gear = Condition(
+    S_W_IN_WHEELS, ">", lambda p, q, d: p.supervisor_decouple_speed_rad_s if d[D_GEAR] > 0 else -math.inf,
+    "decouple_speed (in gear)")
 leaves_lock_band = Condition(
     S_ABS_SLIP, ">", lambda p, q, d: p.clutch_actuation_lock_slip_rad_s if q[Q_SLIP_SIGN] == 0.0 else math.inf,
     "lock_slip (crossing not armed)", reads_memory=True)
@@ -110,10 +116,10 @@ def _clutch_edges(mode: Mode) -> list[Edge]:
     if mode.number in _STANDSTILL_MODES:
         return edges
     return edges + [
-        e(o, k, "lock-up at matched speeds", 100, (matched, fast_enough_if_in_gear), resets.lock_clutch,
-          _settled, "no shift in progress"),
-        e(o, k, "lock-up as speeds cross", 100, (slip_reversed, fast_enough_if_in_gear), resets.lock_clutch,
-          _settled, "no shift in progress"),
+        e(o, k, "lock-up at matched speeds", 100, (matched, fast_enough_if_in_gear, wheels_hold_speed_if_in_gear),
+          resets.lock_clutch, _settled, "no shift in progress"),
+        e(o, k, "lock-up as speeds cross", 100, (slip_reversed, fast_enough_if_in_gear, wheels_hold_speed_if_in_gear),
+          resets.lock_clutch, _settled, "no shift in progress"),
         e(o, o, "arm speed matching", 105, (leaves_lock_band,), resets.arm_speed_matching),
         e(o, s, "engage by slipping (launch)", 101, (traction, below_couple_speed),
           resets.begin_slip, _settled_in_gear, "in gear"),

@@ -113,8 +113,10 @@ SCENARIOS = [
               pt("standstill_charging/locked", "standstill/open", "charged to soc_high"),
               EM_ENGAGES, EM_OPENS),
              {"battery.initial_soc": 0.29, **SMALL_BATTERY}),
+    # (the slow roll-down from 14 to 11 km/h at the end takes the locked input shaft below the decouple speed)
     Scenario("launch_from_standstill_charging_locked_then_charging", "hybrid",
-             ((0, 0), (10, 0), (20, 40), (26, 40), (30, 36), (34, 40), (40, 40), (50, 0), (55, 0)),
+             ((0, 0), (10, 0), (20, 40), (26, 40), (30, 36), (34, 40), (40, 40), (46, 14), (52, 14), (64, 11),
+              (68, 0), (72, 0)),
              (pt("standstill_charging/locked", "electric/open", "launch (always by the EM)"),
               pt("electric/open", "charging/open", "SOC low"),
               pt("charging/open", "charging/locked", "lock-up at matched speeds"),
@@ -250,8 +252,10 @@ SCENARIOS = [
              ((0, 0), (2, 0), (13, 45), (14, 45), (30, 0), (35, 0)),
              (pt("charging/open", "electric/open", "input shaft too slow for the ICE"),),
              {"battery.initial_soc": 0.25, **EARLY_SHIFT_TO_2, **LONG_SHIFT}),
+    # an early 1->2 shift in ICE mode, then a slow roll-down from 14 to 11 km/h with the accelerator pressed
+    # takes the locked input shaft below the decouple speed
     Scenario("ice_input_shaft_too_slow_after_an_early_upshift", "hybrid",
-             ((0, 0), (2, 0), (8, 14), (20, 14), (25, 0), (27, 0)),
+             ((0, 0), (2, 0), (8, 14), (20, 14), (32, 11), (37, 0), (39, 0)),
              (pt("ice/locked", "electric/open", "input shaft too slow for the ICE"),
               pt("ice/slipping", "electric/open", "input shaft too slow for the ICE")),
              {"battery.initial_soc": 0.45, "supervisor.ice_only_speed_kmh": 10.5,
@@ -360,7 +364,6 @@ SCENARIOS = [
               pt("ice/locked", "ice/open", "release for shift"),
               pt("ice/open", "ice/locked", "lock-up at matched speeds"),
               pt("ice/open", "ice/open", "arm speed matching"),
-              pt("ice/locked", "ice/slipping", "slip to keep the engine above idle"),
               pt("ice/locked", "ice/open", "release (anti-stall)"),
               pt("ice/open", "standstill/open", "car stopped"),
               gb("gear 4", "neutral", "up-shift 4->5"), gb("gear 5", "neutral", "down-shift 5->4"),
@@ -373,11 +376,12 @@ SCENARIOS = [
              ((0, 0), (2, 0), (10, 8), (20, 8), (24, 0), (40, 0)),
              (pt("ice/slipping", "ice/open", "release (anti-stall)"),),
              {}, ((0, 0.05), (40, 0.05))),
-    # a crawl at 6 km/h in first gear: the engine is held above idle by slipping, and the slip sticks (friction
-    # drives it back to zero from both sides) between idle and the decouple speed
+    # a crawl at 6 km/h in first gear: the locked clutch slips to hold the engine above idle, and the slip
+    # sticks (friction drives it back to zero from both sides) between idle and the decouple speed
     Scenario("ice_sticking_slip_locks_above_idle", "ice",
              ((0, 0), (1, 0), (4, 6), (11, 0), (14, 0)),
-             (pt("ice/slipping", "ice/slipping", "slip reversal (engine held above idle)"),
+             (pt("ice/locked", "ice/slipping", "slip to keep the engine above idle"),
+              pt("ice/slipping", "ice/slipping", "slip reversal (engine held above idle)"),
               pt("ice/slipping", "ice/locked", "lock-up (sticking above idle)"))),
     # downhill in second gear the demand falls below zero while the clutch slips: the clutch opens against
     # stall with the engine above the input shaft, which gravity then speeds past the engine and through

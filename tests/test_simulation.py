@@ -165,11 +165,29 @@ def test_no_slip_reversal_right_after_the_anti_stall_slip_begins(run, cycle, str
     assert not quick
 
 
-def test_a_slip_without_traction_above_the_decouple_speed_closes_for_engine_braking():
-    """NEDC, ICE car: after the 1->2 shift at t = 14 s the clutch slips to keep the engine above idle,
-    and the ECE's 15 km/h cruise follows with the driver asking for no traction. The engine then no
-    longer holds its launch speed against the driver (it did, and the clutch pushed the car at its
-    kiss torque for 8 s, locking or not by a grazing slip): the slip closes within 3 s at every
+@pytest.mark.parametrize("cycle", ("nedc", "udds"))
+def test_a_release_against_stall_is_not_followed_by_a_lock_up_at_a_swing_of_the_input_shaft(cycle):
+    """ICE car: an anti-stall release steps the clutch torque to zero, and the unwinding driveline swings the
+    input shaft by more than the band from the decouple to the couple speed (NEDC: 94 to 108 rad/s within
+    0.13 s, the engine following to match). The clutch locks only where the wheels hold the input shaft
+    above the decouple speed, so no lock-up at a swing's crest ends in the next anti-stall release (it
+    did 12 times on NEDC, 73 ms later), and the couplings are the same at every tolerance (those
+    lock-ups grazed the couple speed: 63 to 67 of them as rtol went from 1e-3 to 1e-7)."""
+    runs = [hh.simulate(cycle, strategy="ice", rtol=rtol) for rtol in (1e-3, 1e-4, 1e-6)]
+    for r in runs:
+        clutch = [e for e in r.events if e.kind == "clutch"]
+        brief = [(round(a.t, 3), a.label) for a, b in zip(clutch, clutch[1:])
+                 if a.target == "ice/locked" and b.label == "release (anti-stall)" and b.t - a.t < 0.2]
+        assert not brief
+    assert len({r.clutch_couplings for r in runs}) == 1, [r.clutch_couplings for r in runs]
+
+
+def test_the_slip_after_the_shift_into_second_closes_soon_and_the_cruise_stays_locked():
+    """NEDC, ICE car: after the 1->2 shift at t = 14 s the wheels turn the input shaft below the decouple
+    speed, so the clutch engages by slipping (it locked at matched speeds, then slipped to keep the
+    engine above idle), and the ECE's 15 km/h cruise follows with the driver asking for no traction.
+    The engine does not hold its launch speed against the driver (it did, and the clutch pushed the car
+    at its kiss torque for 8 s, locking or not by a grazing slip): the slip closes within 3 s at every
     tolerance, and the clutch stays locked through the cruise."""
     nedc = hh.load_cycle("nedc")
     first = nedc.time_s <= 30.0
@@ -178,7 +196,7 @@ def test_a_slip_without_traction_above_the_decouple_speed_closes_for_engine_brak
     for rtol in (1e-4, 1e-6):
         r = hh.simulate(cycle, strategy="ice", options=hh.SimulationOptions(rtol=rtol))
         clutch = [e for e in r.events if e.kind == "clutch" and 14.0 < e.t < 23.0]
-        slip = next(e for e in clutch if e.label == "slip to keep the engine above idle")
+        slip = next(e for e in clutch if e.target == "ice/slipping")
         lock = next(e for e in clutch if e.t > slip.t)
         assert lock.target == "ice/locked" and lock.t - slip.t < 3.0, (rtol, lock.t, lock.label)
         t = r.trace["t_s"]
