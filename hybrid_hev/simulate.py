@@ -50,7 +50,7 @@ class SimulationOptions:
     """Numerical options. Tolerances are relative (rtol) and per-state absolute (scaled from atol)."""
 
     backend: str = "fast"          # "fast" (compiled) or "reference" (scipy solve_ivp)
-    rtol: float = 1e-5
+    rtol: float = 1e-4
     atol: float = 1e-6             # scaled per state by its typical magnitude, see _ATOL_SCALE
     max_step_s: float = 0.05
     guard_resolution_s: float = 0.02

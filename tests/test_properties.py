@@ -26,7 +26,9 @@ MAX_ACCELERATION_MPS2 = 3.0
 MIN_ACCELERATION_MPS2 = 0.8     # a gentler ramp to 130 km/h would last over 45 s
 ECMS_LAMBDA = 2.6               # about the calibrated value of every bundled cycle (docs/validation.md)
 RESIDUAL_LIMIT_PCT = 0.1
-RESIDUAL_FLOOR_J = 1.0          # an engine idling at standstill does no net work: its ledger is rounding
+# an engine idling at standstill does no net work: its ledger is integration error, which scales with the
+# tolerance (1 J at rtol 1e-5; 6 J on a 6 s creep at rtol 1e-4)
+RESIDUAL_FLOOR_J = 1e5 * hh.SimulationOptions.rtol
 POINT_KINDS = ("engine_start", "engine_stop")
 
 PROPERTY_SETTINGS = settings(deadline=None, derandomize=True, database=None, print_blob=True,

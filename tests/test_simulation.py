@@ -146,11 +146,12 @@ def test_fast_and_reference_paths_agree_on_eudc(tight, strategy):
 
 @pytest.mark.parametrize("strategy", ["hybrid", "ice"])
 def test_fast_and_reference_paths_agree_on_eudc_at_default_tolerances(run, strategy):
-    """At rtol = 1e-5 the paths must still visit the same locations in the same order. Times are held to
-    10 ms: SOC is known to ~rtol * 0.5 = 5e-6 and drifts ~1e-3 1/s, so an SOC-threshold crossing is only
-    located to a few ms. Which of two equal-priority lock-up edges fires (the |slip| band or the speed
-    crossing, 2 ms apart) is left to the solver, so locations are compared instead of labels."""
-    _assert_paths_agree(run("eudc", strategy), run("eudc", strategy, "reference"), time_tol_s=1e-2)
+    """At the default rtol = 1e-4 the paths must still visit the same locations in the same order. Times
+    are held to 30 ms: SOC is known to ~rtol * 0.5 = 5e-5 and drifts ~1e-3 1/s, so an SOC-threshold
+    crossing is only located to some tens of ms (the largest difference is 14 ms; 2 ms at rtol 1e-5).
+    Which of two equal-priority lock-up edges fires (the |slip| band or the speed crossing, 2 ms apart)
+    is left to the solver, so locations are compared instead of labels."""
+    _assert_paths_agree(run("eudc", strategy), run("eudc", strategy, "reference"), time_tol_s=3e-2)
 
 
 @pytest.mark.parametrize("cycle, strategy", DRIVING)
