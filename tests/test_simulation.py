@@ -173,7 +173,7 @@ def test_a_release_against_stall_is_not_followed_by_a_lock_up_at_a_swing_of_the_
     0.13 s, the engine following to match). The clutch locks only where the wheels hold the input shaft
     above the decouple speed, so no lock-up at a swing's crest ends in the next anti-stall release (it
     did 12 times on NEDC, 73 ms later), and the couplings are the same at every tolerance (those
-    lock-ups grazed the couple speed: 63 to 67 of them as rtol went from 1e-3 to 1e-7)."""
+    lock-ups grazed the couple speed: NEDC counted 63 to 67 couplings as rtol went from 1e-3 to 1e-7)."""
     runs = [hh.simulate(cycle, strategy="ice", rtol=rtol) for rtol in (1e-3, 1e-4, 1e-6)]
     for r in runs:
         clutch = [e for e in r.events if e.kind == "clutch"]
