@@ -47,18 +47,20 @@ below_couple_speed = Condition(S_W_IN, "<", can_couple.threshold, "couple_speed"
 # validated: decouple_speed >= idle_speed, so an input shaft below idle is below the decouple speed too
 below_idle = Condition(S_W_IN, "<", lambda p, q, d: p.engine_idle_speed_rad_s, "idle_speed", (must_decouple,))
 above_idle = Condition(S_W_IN, ">", lambda p, q, d: p.engine_idle_speed_rad_s, "idle_speed")
-lock_speed_if_in_gear = Condition(
-    S_W_IN, ">", lambda p, q, d: p.supervisor_decouple_speed_rad_s if d[D_GEAR] > 0 else -math.inf,
-    "decouple_speed (in gear)")
+
+
+def _decouple_speed_if_in_gear(p, q, d) -> float:
+    return p.supervisor_decouple_speed_rad_s if d[D_GEAR] > 0 else -math.inf
+
+
+lock_speed_if_in_gear = Condition(S_W_IN, ">", _decouple_speed_if_in_gear, "decouple_speed (in gear)")
 fast_enough_if_in_gear = Condition(
     S_W_IN, ">", lambda p, q, d: p.supervisor_couple_speed_rad_s if d[D_GEAR] > 0 else -math.inf,
     "couple_speed (in gear)")
 # an open clutch locks in gear only where the wheels hold the input shaft above the decouple speed: the
 # shaft itself rings after every step of the clutch torque, by more than the band from the decouple to the
 # couple speed after an anti-stall release, and a lock-up at a swing's crest would last until it swings back
-wheels_hold_speed_if_in_gear = Condition(
-    S_W_IN_WHEELS, ">", lambda p, q, d: p.supervisor_decouple_speed_rad_s if d[D_GEAR] > 0 else -math.inf,
-    "decouple_speed (in gear)")
+wheels_hold_speed_if_in_gear = Condition(S_W_IN_WHEELS, ">", _decouple_speed_if_in_gear, "decouple_speed (in gear)")
 leaves_lock_band = Condition(
     S_ABS_SLIP, ">", lambda p, q, d: p.clutch_actuation_lock_slip_rad_s if q[Q_SLIP_SIGN] == 0.0 else math.inf,
     "lock_slip (crossing not armed)", reads_memory=True)
